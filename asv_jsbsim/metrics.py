@@ -1,0 +1,122 @@
+"""Performance indexes of §4.4, eqs. (52)–(54), plus funnel statistics.
+
+CT   convergence time: the first sample time from which |e1| ≤ 1e-6 deg holds for at least
+     10 consecutive samples; ``None`` ("not converged") if that never happens in the horizon.
+AV   μe = (1/n)·Σ|e1(i)|                     (eq. 52), deg
+SD   σe = sqrt((1/n)·Σ(|e1(i)| − μe)²)       (eq. 53), deg (population form, as printed)
+ACC  Q = ∫u² dt                              (eq. 54), deg²·s with u in deg (held over each
+     sample, so the integral is Σu²·h exactly); also reported in rad²·s (× (π/180)²).
+
+e1 = x1c − x1 is the true tracking error at the samples t_k = k·h, k = 0 … n−1. For LADRC-PPC
+runs, max|e1|/ρ(t) and the samples (and time) with |e1| ≥ ρ(t) are funnel violations.
+
+:class:`MetricAccumulator` updates these online, so a vectorised Monte Carlo never stores
+time series; :func:`metrics_from_trace` runs the same accumulator over recorded arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+CT_TOLERANCE_DEG = 1e-6
+CT_HOLD_SAMPLES = 10
+RAD2_PER_DEG2 = (math.pi / 180.0) ** 2
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Indexes of one run (floats) or of a batch (arrays, NaN = not converged for CT)."""
+
+    ct_s: object
+    av_deg: object
+    sd_deg: object
+    acc_deg2_s: object
+    max_e_over_rho: object = None
+    funnel_violation_samples: object = None
+    clamp_samples: object = None
+    h: float = 1e-3
+
+    @property
+    def acc_rad2_s(self):
+        return self.acc_deg2_s * RAD2_PER_DEG2
+
+    def run(self, i: int) -> Metrics:
+        """The metrics of run i of a batch, as plain floats/ints (CT None if not converged)."""
+        def pick(x, cast=float):
+            return None if x is None else cast(np.asarray(x).reshape(-1)[i])
+        ct = pick(self.ct_s)
+        return Metrics(
+            ct_s=None if ct is None or math.isnan(ct) else ct,
+            av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
+            max_e_over_rho=pick(self.max_e_over_rho),
+            funnel_violation_samples=pick(self.funnel_violation_samples, int),
+            clamp_samples=pick(self.clamp_samples, int), h=self.h)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged."""
+        m = self.run(0) if np.ndim(self.av_deg) else self
+        d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "av_deg": m.av_deg,
+             "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s, "acc_rad2_s": m.acc_rad2_s}
+        if m.max_e_over_rho is not None:
+            d |= {"max_e_over_rho": m.max_e_over_rho,
+                  "funnel_violation_samples": m.funnel_violation_samples,
+                  "funnel_violation_time_s": m.funnel_violation_samples * m.h,
+                  "lambda_clamp_samples": m.clamp_samples}
+        return d
+
+
+class MetricAccumulator:
+    """Online CT/AV/SD/ACC (and funnel statistics) over the samples of n_runs runs."""
+
+    def __init__(self, n_runs: int, h: float, funnel: bool = False) -> None:
+        self.h, self.funnel, self.n = h, funnel, 0
+        z = np.zeros(n_runs)
+        self.sum_abs, self.sum_sq, self.sum_u2 = z.copy(), z.copy(), z.copy()
+        self.run_len = np.zeros(n_runs, dtype=int)
+        self.ct = np.full(n_runs, np.nan)
+        self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
+
+    def add(self, e, u, rho=None) -> None:
+        """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg)."""
+        a = np.abs(e)
+        self.sum_abs += a
+        self.sum_sq += a * a
+        self.sum_u2 += np.asarray(u) * u
+        inside = a <= CT_TOLERANCE_DEG
+        self.run_len = np.where(inside, self.run_len + 1, 0)
+        hit = (self.run_len == CT_HOLD_SAMPLES) & np.isnan(self.ct)
+        if np.any(hit):
+            self.ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+        if self.funnel and rho is not None:
+            ratio = a / rho
+            self.max_ratio = np.maximum(self.max_ratio, ratio)
+            self.violations += ratio >= 1.0
+        self.n += 1
+
+    def result(self, clamp_samples=None) -> Metrics:
+        n = max(self.n, 1)
+        av = self.sum_abs / n
+        sd = np.sqrt(np.maximum(self.sum_sq / n - av * av, 0.0))
+        kw = {}
+        if self.funnel:
+            kw = {"max_e_over_rho": self.max_ratio, "funnel_violation_samples": self.violations,
+                  "clamp_samples": np.zeros_like(self.violations) if clamp_samples is None
+                  else np.asarray(clamp_samples)}
+        return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
+                       h=self.h, **kw)
+
+
+def metrics_from_trace(e, u, h: float, rho=None) -> Metrics:
+    """Metrics of recorded traces, arrays of shape (n_samples,) or (n_samples, n_runs)."""
+    e, u = np.asarray(e, float), np.asarray(u, float)
+    e2 = e.reshape(e.shape[0], -1)
+    acc = MetricAccumulator(e2.shape[1], h, funnel=rho is not None)
+    u2 = np.broadcast_to(u.reshape(u.shape[0], -1), e2.shape)
+    r2 = None if rho is None else np.broadcast_to(
+        np.asarray(rho, float).reshape(len(e2), -1), e2.shape)
+    for k in range(e2.shape[0]):
+        acc.add(e2[k], u2[k], None if r2 is None else r2[k])
+    return acc.result()

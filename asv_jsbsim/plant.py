@@ -1,0 +1,70 @@
+"""The plant interface that the reduced model and the JSBSim aircraft both implement.
+
+A plant advances one controller sample period h per :meth:`Plant.step`. Angles are degrees and
+relative to the plant's operating point (the paper's variables): ``theta`` is x1 = ϑ − ϑ_op,
+``u`` is the elevator deviation δ − δ_op. Values are floats for one run, or arrays of shape
+(n_runs,) for a vectorised batch of runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+#: Perturbations every plant understands (names used by scenario events and dispersions).
+#: Scales are multiplicative factors on the nominal value; the disturbance is the paper's Δ2
+#: (deg/s², eq. 55) and the gust a vertical wind (m/s, positive up, raises α).
+PERTURBATIONS: dict[str, float] = {
+    "m0_scale": 1.0,
+    "m_alpha_scale": 1.0,
+    "m_alpha2_scale": 1.0,
+    "m_delta_scale": 1.0,
+    "rho_scale": 1.0,
+    "jz_scale": 1.0,
+    "qdot_disturbance_deg_s2": 0.0,
+    "gust_vertical_mps": 0.0,
+}
+
+
+@dataclass
+class Sample:
+    """What the controller and the logger see at one sample time t_k."""
+
+    t: float
+    theta: Any  # x1, pitch angle relative to the operating point (deg)
+    q: Any  # x2, pitch rate (deg/s)
+    alpha: Any  # angle of attack, absolute (deg)
+    u_applied: Any  # elevator deviation that drove the plant over [t_{k-1}, t_k] (deg)
+    extras: dict[str, Any] = field(default_factory=dict)  # plant-specific channels
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """A pitch channel closed by an outside controller."""
+
+    h: float  #: controller sample period (s)
+    n_runs: int  #: runs advanced together
+    b0: float  #: nominal control effectiveness b (deg/s² per deg, eq. 4) for the controller
+
+    def reset(self) -> Sample:
+        """Start (or restart) the run(s) and return the sample at t = 0."""
+        ...
+
+    def step(self, u) -> Sample:
+        """Hold the elevator command ``u`` (deg) for one period h; return the next sample."""
+        ...
+
+    def set_perturbation(self, name: str, value) -> None:
+        """Change one of :data:`PERTURBATIONS` from now on."""
+        ...
+
+    def describe(self) -> dict:
+        """Every parameter that defines this plant, for result files."""
+        ...
+
+
+def check_perturbation(name: str) -> None:
+    """Raise a clear error for an unknown perturbation name."""
+    if name not in PERTURBATIONS:
+        known = ", ".join(sorted(PERTURBATIONS))
+        raise KeyError(f"unknown perturbation {name!r}; known: {known}")

@@ -109,7 +109,8 @@ def simulate(
 
     s = plant.reset()
     r0 = float(r_all[0, 0]) if scalar else r_all[0]
-    y0 = float(s.theta[0]) if scalar and np.ndim(s.theta) else s.theta
+    y0 = s.extras.get("theta_measured", s.theta)
+    y0 = float(np.asarray(y0).reshape(-1)[0]) if scalar else y0
     controller.reset(y0, r0, 0.0)
     funnel = isinstance(controller, LADRCPPC)
     acc = MetricAccumulator(n_runs, h, funnel=funnel)
@@ -125,7 +126,8 @@ def simulate(
                 plant.set_perturbation(pending[ev].name, pending[ev].value)
                 ev += 1
             r = r_all[k, 0] if scalar else r_all[k]
-            y = float(s.theta[0]) if scalar else s.theta
+            y = s.extras.get("theta_measured", s.theta)
+            y = float(np.asarray(y).reshape(-1)[0]) if scalar else y
             ua = float(np.asarray(s.u_applied).reshape(-1)[0]) if scalar else s.u_applied
             u = controller.update(float(tk), y, r, ua)
             tel = controller.telemetry()
@@ -133,12 +135,14 @@ def simulate(
             acc.add(e, u, tel.get("rho"))
             bad = ~((np.abs(s.theta) < envelope.max_abs_theta_deg)
                     & (np.abs(s.q) < envelope.max_abs_q_deg_s))
+            if "diverged" in s.extras:
+                bad = np.ones(n_runs, dtype=bool)
             if np.any(bad):
                 diverged_at = np.where(bad & np.isnan(diverged_at), tk, diverged_at)
             if record:
                 row = {"command": r_all[k], "theta": s.theta, "error": e, "q": s.q,
                        "alpha": s.alpha, "u_cmd": u, "u_applied": s.u_applied, **tel,
-                       **s.extras}
+                       **{k_: v for k_, v in s.extras.items() if k_ != "diverged"}}
                 if k == 0:
                     for name in row:
                         rec[name] = np.zeros((n, n_runs))

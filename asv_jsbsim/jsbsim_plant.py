@@ -1,0 +1,173 @@
+"""The JSBSim 6-DOF aircraft as a :class:`~asv_jsbsim.plant.Plant` (pitch channel closed outside).
+
+Each reset builds a fresh FDM (dt set before load), trims it level at the flight condition, and
+applies the scenario's perturbations (the paper's Δ1 acts from t = 0 on a nominally trimmed
+vehicle). The controller sees the paper's variables relative to trim: x1 = ϑ − ϑ_trim, and its
+u is added to the trimmed elevator (``fcs/elevator-cmd-deg`` adds to the trimmer's
+``fcs/pitch-trim-cmd-norm`` path), so the trim elevator is the operating point.
+
+Timing. A command written between two ``fdm.run()`` calls is used by the FCS of the next frame
+but only integrated by Propagate one frame after that: an outside loop acts one frame later than
+the same law inside JSBSim. The plant therefore reports as ``u_applied`` the elevator position
+that actually drove each frame of the interval just simulated (JSBSim's own
+``fcs/elevator-pos-deg``, after lag, rate and position limits), which is what the LESO needs.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .fdm import Properties, create_fdm, set_cruise_ic, trim
+from .plant import PERTURBATIONS, Sample, check_perturbation
+from .reduced_model import DEG, FlightCondition
+from .vehicle import load_vehicle
+
+FT = 0.3048
+
+#: Plant perturbation → (JSBSim property, factor, offset) so that prop = factor·value + offset.
+PROPERTY_OF = {
+    "m0_scale": ("asv/scale/m0", 1.0),
+    "m_alpha_scale": ("asv/scale/m-alpha", 1.0),
+    "m_alpha2_scale": ("asv/scale/m-alpha2", 1.0),
+    "m_delta_scale": ("asv/scale/m-delta", 1.0),
+    "rho_scale": ("asv/scale/rho", 1.0),
+    "jz_scale": ("asv/scale/jz", 1.0),
+    "qdot_disturbance_deg_s2": ("asv/disturbance/qdot-deg_sec2", 1.0),
+    "gust_vertical_mps": ("atmosphere/wind-down-fps", -1.0 / FT),  # updraft = negative down
+}
+assert set(PROPERTY_OF) == set(PERTURBATIONS)
+
+READ = {
+    "theta": "attitude/theta-deg", "phi": "attitude/phi-deg", "psi": "attitude/psi-deg",
+    "q": "velocities/q-rad_sec", "alpha": "aero/alpha-deg", "qdot": "accelerations/qdot-rad_sec2",
+    "pos": "fcs/elevator-pos-deg", "vt": "velocities/vt-fps", "h": "position/h-sl-meters",
+    "mach": "velocities/mach", "gamma": "flight-path/gamma-deg", "time": "simulation/sim-time-sec",
+}
+CMD = "fcs/elevator-cmd-deg"
+
+
+class JSBSimDiverged(RuntimeError):
+    """The 6-DOF state left the sane envelope or became non-finite."""
+
+
+class JSBSimPlant:
+    """Pitch channel of ``aircraft/<aircraft>`` in JSBSim, one run."""
+
+    n_runs = 1
+
+    def __init__(self, aircraft: str = "asv", condition: FlightCondition | None = None, *,
+                 h: float = 1e-3, dt: float | None = None, speed_hold: bool = True,
+                 flat_earth: bool = False, perturbations: dict | None = None,
+                 elevator_limit_deg: float | None = None,
+                 elevator_rate_limit_deg_s: float | None = None,
+                 ablation: dict[str, float] | None = None) -> None:
+        self.vehicle = load_vehicle(aircraft)
+        self.aircraft = aircraft
+        self.condition = condition or FlightCondition(self.vehicle.cruise_altitude_m,
+                                                      self.vehicle.cruise_speed_mps)
+        self.h = float(h)
+        self.dt = float(dt or h)
+        ratio = self.h / self.dt
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(f"the sample period h = {h} s must be a whole multiple of JSBSim's "
+                             f"dt = {self.dt} s")
+        self.frames = int(round(ratio))
+        self.speed_hold, self.flat_earth = speed_hold, flat_earth
+        self.limits = (elevator_limit_deg, elevator_rate_limit_deg_s)
+        self.ablation = dict(ablation or {})
+        self._nominal = dict(PERTURBATIONS)
+        for name, value in (perturbations or {}).items():
+            check_perturbation(name)
+            self._nominal[name] = float(value)
+        self.fdm = None
+        self.reset()
+
+    # -- Plant interface -------------------------------------------------------------------
+    def reset(self) -> Sample:
+        fdm = create_fdm(self.dt, flat_earth=self.flat_earth)
+        set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps)
+        for name, value in self.ablation.items():
+            fdm[name] = float(value)
+        self.trim_point = trim(fdm)
+        self.fdm = fdm
+        self.props = Properties(fdm, [*READ.values(), CMD] + [p for p, _ in PROPERTY_OF.values()]
+                                + ["asv/speed-hold/engage"])
+        self.r = {k: self.props.node(v) for k, v in READ.items()}
+        self.cmd = self.props.node(CMD)
+        v, tp = self.vehicle, self.trim_point
+        # the controller's nominal b = q̄SL·mδ/Jz (eq. 4) at JSBSim's trimmed q̄
+        self.K = tp.qbar_pa * v.S_m2 * v.L_m / v.Jz_kgm2 * DEG
+        self.b0 = self.K * v.m_delta
+        self.theta_op, self.delta_op = tp.theta_deg, tp.elevator_deg
+        self._set_limits()
+        for name, value in self._nominal.items():
+            self.set_perturbation(name, value)
+        if self.speed_hold:
+            self.props.node("asv/speed-hold/engage").set_double_value(1.0)
+        self.cmd.set_double_value(0.0)
+        self.t = 0.0
+        self._pos_prev = self.r["pos"].get_double_value()
+        return self._sample(self._pos_prev - self.delta_op)
+
+    def _set_limits(self) -> None:
+        lim, rate = self.limits
+        if lim is not None:
+            self.fdm["asv/actuator/limit-deg"] = float(lim)
+        if rate is not None:
+            self.fdm["asv/actuator/rate-limit-deg_sec"] = float(rate)
+
+    def set_perturbation(self, name: str, value) -> None:
+        check_perturbation(name)
+        prop, factor = PROPERTY_OF[name]
+        v = float(value if not hasattr(value, "__len__") else value[0])
+        self.props.node(prop).set_double_value(factor * v)
+
+    def step(self, u) -> Sample:
+        u = float(u if not hasattr(u, "__len__") else u[0])
+        self.cmd.set_double_value(u)
+        pos = self.r["pos"]
+        acted = self._pos_prev
+        run = self.fdm.run
+        for i in range(self.frames):
+            if not run():
+                raise JSBSimDiverged("JSBSim stopped (fdm.run() returned False)")
+            if i < self.frames - 1:
+                acted += pos.get_double_value()
+        self._pos_prev = pos.get_double_value()
+        self.t += self.h
+        return self._sample(acted / self.frames - self.delta_op)
+
+    def _sample(self, applied: float) -> Sample:
+        r = self.r
+        theta = r["theta"].get_double_value() - self.theta_op
+        q = r["q"].get_double_value() * DEG
+        pos = self._pos_prev
+        f = r["qdot"].get_double_value() * DEG - self.b0 * (pos - self.delta_op)
+        extras = {
+            "f_true": f, "elevator_deg": pos, "speed_mps": r["vt"].get_double_value() * FT,
+            "altitude_m": r["h"].get_double_value(), "mach": r["mach"].get_double_value(),
+            "gamma_deg": r["gamma"].get_double_value(), "phi_deg": r["phi"].get_double_value(),
+            "psi_deg": r["psi"].get_double_value(), "theta_abs_deg": theta + self.theta_op,
+        }
+        if not (math.isfinite(theta) and math.isfinite(q)):
+            extras["diverged"] = "non-finite state"
+        return Sample(t=self.t, theta=theta, q=q, alpha=r["alpha"].get_double_value(),
+                      u_applied=applied, extras=extras)
+
+    def describe(self) -> dict:
+        v, tp = self.vehicle, self.trim_point
+        return {
+            "plant": "jsbsim", "aircraft": self.aircraft, "S_m2": v.S_m2, "L_m": v.L_m,
+            "Jz_kgm2": v.Jz_kgm2, "mass_kg": v.mass_kg, "m0": v.m0, "m_alpha_per_deg": v.m_alpha,
+            "m_alpha2_per_deg2": v.m_alpha2, "m_delta_per_deg": v.m_delta,
+            "altitude_m": self.condition.altitude_m, "speed_mps": self.condition.speed_mps,
+            "rho_kg_m3": tp.rho_kg_m3, "qbar_pa": tp.qbar_pa, "mach": tp.mach,
+            "qbar_S_L_over_Jz_per_s2": self.K / DEG, "b_deg_s2_per_deg": self.b0,
+            "trim_alpha_deg": tp.alpha_deg, "trim_theta_deg": tp.theta_deg,
+            "trim_elevator_deg": tp.elevator_deg, "trim_throttle": tp.throttle,
+            "h_s": self.h, "jsbsim_dt_s": self.dt, "speed_hold": self.speed_hold,
+            "flat_earth": self.flat_earth, "ablation": self.ablation,
+            "actuator": {"bandwidth_rad_s": v.actuator_bandwidth_rad_s,
+                         "rate_limit_deg_s": self.limits[1] or v.elevator_rate_limit_deg_s,
+                         "limit_deg": self.limits[0] or v.elevator_limit_deg},
+        }

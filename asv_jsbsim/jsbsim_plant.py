@@ -91,7 +91,8 @@ class JSBSimPlant:
         self.trim_point = trim(fdm)
         self.fdm = fdm
         self.props = Properties(fdm, [*READ.values(), CMD] + [p for p, _ in PROPERTY_OF.values()]
-                                + ["asv/speed-hold/engage"])
+                                + ["asv/speed-hold/engage", "fcs/elevator-limit-deg",
+                                   "fcs/elevator-rate-limit-deg_sec"])
         self.r = {k: self.props.node(v) for k, v in READ.items()}
         self.cmd = self.props.node(CMD)
         v, tp = self.vehicle, self.trim_point
@@ -112,9 +113,9 @@ class JSBSimPlant:
     def _set_limits(self) -> None:
         lim, rate = self.limits
         if lim is not None:
-            self.fdm["asv/actuator/limit-deg"] = float(lim)
+            self.props.node("fcs/elevator-limit-deg").set_double_value(float(lim))
         if rate is not None:
-            self.fdm["asv/actuator/rate-limit-deg_sec"] = float(rate)
+            self.props.node("fcs/elevator-rate-limit-deg_sec").set_double_value(float(rate))
 
     def set_perturbation(self, name: str, value) -> None:
         check_perturbation(name)

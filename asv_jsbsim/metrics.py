@@ -22,6 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 CT_TOLERANCE_DEG = 1e-6
+#: A second, looser CT (|e1| ≤ 1e-3 deg) is reported beside the paper's: on the full 6-DOF
+#: the slowly changing path-curvature disturbance keeps |e1| above 1e-6 deg for many seconds.
+CT_LOOSE_TOLERANCE_DEG = 1e-3
 CT_HOLD_SAMPLES = 10
 RAD2_PER_DEG2 = (math.pi / 180.0) ** 2
 
@@ -38,6 +41,7 @@ class Metrics:
     funnel_violation_samples: object = None
     clamp_samples: object = None
     h: float = 1e-3
+    ct_loose_s: object = None
 
     @property
     def acc_rad2_s(self):
@@ -47,9 +51,10 @@ class Metrics:
         """The metrics of run i of a batch, as plain floats/ints (CT None if not converged)."""
         def pick(x, cast=float):
             return None if x is None else cast(np.asarray(x).reshape(-1)[i])
-        ct = pick(self.ct_s)
+        ct, ctl = pick(self.ct_s), pick(self.ct_loose_s)
         return Metrics(
             ct_s=None if ct is None or math.isnan(ct) else ct,
+            ct_loose_s=None if ctl is None or math.isnan(ctl) else ctl,
             av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
             max_e_over_rho=pick(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
@@ -58,7 +63,8 @@ class Metrics:
     def to_dict(self) -> dict:
         """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged."""
         m = self.run(0) if np.ndim(self.av_deg) else self
-        d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "av_deg": m.av_deg,
+        d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "ct_1e-3_s": m.ct_loose_s,
+             "av_deg": m.av_deg,
              "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s, "acc_rad2_s": m.acc_rad2_s}
         if m.max_e_over_rho is not None:
             d |= {"max_e_over_rho": m.max_e_over_rho,
@@ -77,6 +83,8 @@ class MetricAccumulator:
         self.sum_abs, self.sum_sq, self.sum_u2 = z.copy(), z.copy(), z.copy()
         self.run_len = np.zeros(n_runs, dtype=int)
         self.ct = np.full(n_runs, np.nan)
+        self.run_len_loose = np.zeros(n_runs, dtype=int)
+        self.ct_loose = np.full(n_runs, np.nan)
         self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
 
     def add(self, e, u, rho=None) -> None:
@@ -85,16 +93,22 @@ class MetricAccumulator:
         self.sum_abs += a
         self.sum_sq += a * a
         self.sum_u2 += np.asarray(u) * u
-        inside = a <= CT_TOLERANCE_DEG
-        self.run_len = np.where(inside, self.run_len + 1, 0)
-        hit = (self.run_len == CT_HOLD_SAMPLES) & np.isnan(self.ct)
-        if np.any(hit):
-            self.ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+        self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct)
+        self.run_len_loose = self._convergence(a <= CT_LOOSE_TOLERANCE_DEG, self.run_len_loose,
+                                               self.ct_loose)
         if self.funnel and rho is not None:
             ratio = a / rho
             self.max_ratio = np.maximum(self.max_ratio, ratio)
             self.violations += ratio >= 1.0
         self.n += 1
+
+    def _convergence(self, inside, run_len, ct):
+        """Count consecutive samples inside the tolerance; set CT at the 10th (in place)."""
+        run_len = np.where(inside, run_len + 1, 0)
+        hit = (run_len == CT_HOLD_SAMPLES) & np.isnan(ct)
+        if np.any(hit):
+            ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+        return run_len
 
     def result(self, clamp_samples=None) -> Metrics:
         n = max(self.n, 1)
@@ -106,7 +120,7 @@ class MetricAccumulator:
                   "clamp_samples": np.zeros_like(self.violations) if clamp_samples is None
                   else np.asarray(clamp_samples)}
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
-                       h=self.h, **kw)
+                       h=self.h, ct_loose_s=self.ct_loose.copy(), **kw)
 
 
 def metrics_from_trace(e, u, h: float, rho=None) -> Metrics:

@@ -34,6 +34,7 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ)."""
     names = list(metrics)
     rows = [[METRIC_LABELS[k]] + [fmt(metrics[n].get(k)) for n in names] for k in KEYS]
+    rows.insert(1, ["CT at 1e-3 deg [s]"] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names])
     rows.append(["ACC Q [rad²·s]"] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
     if any("max_e_over_rho" in metrics[n] for n in names):
         rows.append(["max |e1|/ρ"] + [fmt(metrics[n].get("max_e_over_rho"), 3)

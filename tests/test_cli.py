@@ -1,0 +1,77 @@
+"""The command line as a user runs it: results written, clear errors with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asv_jsbsim.cli import main
+
+
+def _short(tmp_path: Path, extra: str = "", duration: float = 1.0) -> Path:
+    f = tmp_path / "short.toml"
+    f.write_text(f'# short test scenario\nname = "short"\nduration_s = {duration}\n{extra}')
+    return f
+
+
+def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsys):
+    out = tmp_path / "out"
+    rc = main(["run", str(_short(tmp_path)), "--plant", "reduced", "--out", str(out),
+               "--rerun", "off"])
+    assert rc == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert set(m) >= {"ladrc", "ladrc_ppc", "scenario", "plant"}
+    for k in ("ct_s", "av_deg", "sd_deg", "acc_deg2_s", "acc_rad2_s"):
+        assert k in m["ladrc_ppc"]
+    header = (out / "timeseries_ladrc_ppc.csv").read_text().splitlines()[0].split(",")
+    for col in ("t_s", "command", "theta", "alpha", "q", "u_cmd", "u_applied", "z1", "z2", "z3",
+                "f_true", "rho"):
+        assert col in header
+    assert (out / "pitch.png").stat().st_size > 1000
+    assert "ladrc_ppc" in capsys.readouterr().out
+
+
+def test_existing_output_is_not_overwritten(tmp_path: Path, capsys):
+    out = tmp_path / "out"
+    args = ["run", str(_short(tmp_path, duration=0.2)), "--plant", "reduced", "--out", str(out),
+            "--rerun", "off"]
+    assert main(args) == 0
+    assert main(args) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert main([*args, "--overwrite"]) == 0
+
+
+@pytest.mark.parametrize("extra, fragment", [
+    ("duration_s_typo = 3\n", "duration_s_typo"),
+    ("[command]\nkind = 'step'\namplitude_deg = 2.0\n", "not inside the funnel"),
+])
+def test_user_mistakes_exit_2_without_traceback(tmp_path: Path, capsys, extra, fragment):
+    rc = main(["run", str(_short(tmp_path, extra)), "--plant", "reduced", "--out",
+               str(tmp_path / "o"), "--rerun", "off"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert fragment in err and "Traceback" not in err
+
+
+def test_unknown_controller_and_missing_file(tmp_path: Path, capsys):
+    assert main(["run", str(_short(tmp_path)), "--controller", "pid", "--out",
+                 str(tmp_path / "o"), "--rerun", "off"]) == 2
+    assert "pid" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "nope.toml"), "--rerun", "off"]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_scenarios_lists_shipped_with_purpose(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "case1_nominal" in out and "Table 1" in out
+
+
+def test_python_dash_m_entry_point():
+    r = subprocess.run([sys.executable, "-m", "asv_jsbsim", "--help"], capture_output=True,
+                       text=True, check=False)
+    assert r.returncode == 0 and "reproduce" in r.stdout

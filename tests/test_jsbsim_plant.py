@@ -1,0 +1,109 @@
+"""The JSBSim plant: trimmed start, operating point, one-frame latency, applied elevator."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from asv_jsbsim.jsbsim_plant import JSBSimPlant
+from asv_jsbsim.plant import Plant
+from asv_jsbsim.reduced_model import FlightCondition, control_effectiveness
+from asv_jsbsim.runner import run_scenario, shipped_scenarios
+from asv_jsbsim.scenario import load_scenario
+
+pytestmark = pytest.mark.jsbsim
+
+#: Scenarios where keeping e1 inside ±ρ(t) is physically impossible (README "Limits"): the gust
+#: jumps α by 0.57° when ρ ≈ ρ∞ = 0.05°; the saturated fin cannot deliver the funnel's demand
+#: (on JSBSim, whose fin also lags, LADRC-PPC then falls into a saturation limit cycle).
+NOT_POSSIBLE = {"gust", "actuator_saturation"}
+
+
+@pytest.fixture(scope="module")
+def plant() -> JSBSimPlant:
+    return JSBSimPlant()
+
+
+def test_is_a_plant_and_starts_at_the_trimmed_operating_point(plant):
+    assert isinstance(plant, Plant)
+    s = plant.reset()
+    assert s.theta == 0.0 and s.u_applied == pytest.approx(0.0, abs=1e-9)
+    assert s.alpha == pytest.approx(plant.trim_point.alpha_deg, abs=1e-9)
+    # b0 is eq. (4) at JSBSim's trimmed q̄; against the reduced model's b from the ISA q̄:
+    # the two q̄ agree to JSBSim's unit-conversion accuracy (~1e-4 relative).
+    b_isa = control_effectiveness(plant.vehicle, FlightCondition(12000.0, 1000.0))
+    assert plant.b0 == pytest.approx(b_isa, rel=2e-3)
+
+
+def test_one_frame_latency_of_the_outside_loop(plant):
+    """A command written after sample k first moves q at sample k+2 (measured, documented)."""
+    s0 = plant.reset()
+    q = [s0.q]
+    applied = [s0.u_applied]
+    for u in (1.0, 1.0, 1.0, 1.0):
+        s = plant.step(u)
+        q.append(s.q)
+        applied.append(s.u_applied)
+    dq = np.diff(q)
+    # sample 1 was integrated with the trim elevator: only the tiny trim residual moves q
+    assert abs(dq[0]) < 1e-6
+    # from sample 2 on the elevator acts: Δq ≈ b·δ_applied·h over one sample (eq. 3; the
+    # stiffness term is O(h²) here), nose-down since mδ < 0 — 10 % covers Tustin vs ZOH
+    assert dq[1] == pytest.approx(plant.b0 * applied[2] * plant.h, rel=0.1)
+    assert dq[1] < 0
+    assert applied[1] == pytest.approx(0.0, abs=1e-12)  # what drove [t0, t1]
+    # the lag (150 rad/s, Tustin) moves the fin part-way in the first frame, then more
+    assert 0.0 < applied[2] < applied[3] < applied[4] <= 1.0
+
+
+def test_applied_elevator_respects_the_limit(plant):
+    p = JSBSimPlant(elevator_limit_deg=abs(plant.trim_point.elevator_deg) + 0.5)
+    s = p.reset()
+    for _ in range(200):
+        s = p.step(5.0)
+    assert s.extras["elevator_deg"] == pytest.approx(abs(p.trim_point.elevator_deg) + 0.5,
+                                                     abs=1e-9)
+    assert s.u_applied < 5.0
+
+
+def test_two_runs_are_bit_identical():
+    def run():
+        sc = load_scenario("scenarios/case1_nominal.toml")
+        r = run_scenario(sc, "jsbsim", ["ladrc_ppc"])
+        return r.results["ladrc_ppc"].channel("theta")
+    a, b = run(), run()
+    assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda p: p.stem)
+def test_every_shipped_scenario_runs_on_both_plants(path):
+    sc = load_scenario(path)
+    for plant in ("reduced", "jsbsim"):
+        res = run_scenario(sc, plant)
+        for name, r in res.results.items():
+            assert r.ok, (plant, name, r.status)
+            for ch in ("theta", "u_cmd", "u_applied", "z3"):
+                assert np.all(np.isfinite(r.channel(ch))), (plant, name, ch)
+            m = r.metrics.to_dict()
+            assert all(v is None or math.isfinite(v) for v in m.values()
+                       if isinstance(v, float))
+            ctrl = sc.controllers[name]
+            settles = sc.command.kind != "sine" and not (
+                sc.name == "actuator_saturation" and ctrl.kind == "ladrc_ppc")
+            if settles:
+                assert abs(r.channel("error")[-1]) < 0.05, (plant, name)  # settled by the end
+            if ctrl.kind == "ladrc_ppc" and ctrl.kp_rule == "wc2" and sc.name not in NOT_POSSIBLE:
+                # the law keeps the *estimated* error x1c − z1 inside ρ; the true error may
+                # exceed it by the LESO error (measured ≤ 3 % on large_step and doublet)
+                assert m["max_e_over_rho"] < 1.05, (plant, name, m["max_e_over_rho"])
+
+
+def test_controller_fed_the_applied_elevator_in_saturation():
+    sc = load_scenario("scenarios/actuator_saturation.toml")
+    r = run_scenario(sc, "jsbsim", ["ladrc"]).results["ladrc"]
+    cmd, applied = r.channel("u_cmd"), r.channel("u_applied")
+    assert np.max(np.abs(cmd - applied)) > 0.1  # the limit was hit
+    # the loop recovers: the final error is small and the elevator is off the limit
+    assert abs(r.channel("error")[-1]) < 0.05

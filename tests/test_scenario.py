@@ -1,0 +1,115 @@
+"""Scenario loader: every shipped file validates, errors list every problem with its path."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from asv_jsbsim.runner import SCENARIO_DIR, shipped_scenarios
+from asv_jsbsim.scenario import (ScenarioError, json_schema, load_scenario, parse_scenario,
+                                 scenario_purpose)
+
+REQUIRED = {"case1_nominal", "case2_perturbed", "case3_montecarlo", "doublet", "sine_tracking",
+            "large_step", "gust", "actuator_saturation"}
+
+
+def test_all_required_scenarios_ship_with_a_purpose():
+    names = {p.stem for p in shipped_scenarios()}
+    assert REQUIRED <= names
+    for p in shipped_scenarios():
+        sc = load_scenario(p)
+        assert sc.name == p.stem
+        assert len(scenario_purpose(p)) > 20, p
+
+
+def test_bad_document_reports_every_problem_at_once(tmp_path: Path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('''
+name = "bad"
+duration_s = -1.0
+sample_period_s = 0.001
+rnus = 3
+[plant]
+kind = "reduced"
+aircraft = "../../etc"
+[command]
+kind = "step"
+amplitude_deg = nan
+[controllers.ladrc]
+kind = "ladrc"
+omega_o = -40
+[[events]]
+t_s = 1.0
+set = "no_such_thing"
+value = 1.0
+''')
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(bad)
+    paths = [p.split(":")[0] for p in exc.value.problems]
+    for expected in ("duration_s", "rnus", "plant.aircraft", "command.amplitude_deg",
+                     "controllers.ladrc.omega_o", "events.0.set"):
+        assert expected in paths, (expected, exc.value.problems)
+    assert str(bad) in str(exc.value)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("name = 'x'\nduration_s = 'long'", "duration_s"),
+    ("name = 'x'\n[monte_carlo]\nruns = 10000000", "monte_carlo.runs"),
+    ("name = 'x'\n[command]\nkind = 'ramp'\nstart_s = 2\nend_s = 1", "end_s must be after"),
+    ("name = 'x'\n[plant]\naircraft = 'nope'\n", None),  # a safe name; existence is checked on use
+    ("name = 'x'\n[controllers.p]\nkind = 'ladrc_ppc'\nrho0 = 0.01\nrho_inf = 0.05", "rho0"),
+    ("name = 'x'\nduration_s = 2\n[[events]]\nt_s = 5\nset = 'rho_scale'\nvalue = 1", "events.0"),
+    ("name = = 'x'", "not valid TOML"),
+])
+def test_individual_errors(tmp_path: Path, text: str, fragment: str | None):
+    f = tmp_path / "s.toml"
+    f.write_text(text)
+    if fragment is None:
+        load_scenario(f)
+        return
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(f)
+    assert fragment in str(exc.value)
+
+
+def test_unreadable_and_non_table(tmp_path: Path):
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario(tmp_path / "missing.toml")
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(ScenarioError):
+        load_scenario(tmp_path / "bin.toml")
+    with pytest.raises(ScenarioError, match="table"):
+        parse_scenario([1, 2])  # type: ignore[arg-type]
+
+
+def test_shipped_json_schema_is_up_to_date():
+    shipped = SCENARIO_DIR / "scenario.schema.json"
+    assert shipped.read_text() == json_schema(), "regenerate: asv-jsbsim schema -o " + str(shipped)
+    schema = json.loads(shipped.read_text())
+    assert schema["additionalProperties"] is False
+    assert "duration_s" in schema["properties"]
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12),
+                     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12))
+_keys = st.sampled_from(["name", "duration_s", "sample_period_s", "plant", "command", "events",
+                         "controllers", "monte_carlo", "kind", "amplitude_deg", "runs", "x"])
+_docs = st.recursive(_scalars, lambda c: st.one_of(st.lists(c, max_size=3),
+                                                   st.dictionaries(_keys, c, max_size=5)),
+                     max_leaves=20)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.dictionaries(_keys, _docs, max_size=8))
+def test_random_documents_give_a_scenario_or_a_scenario_error(doc):
+    try:
+        sc = parse_scenario(doc)
+    except ScenarioError as err:
+        assert err.problems and all(isinstance(p, str) and p for p in err.problems)
+    else:
+        assert sc.duration_s > 0

@@ -62,4 +62,7 @@ def comparison_table(ours: dict[str, dict], paper: dict[str, dict], *, ppc: str 
         else:
             pr, orr = ratio(pl, pp), ratio(ol, op)
         rows.append([METRIC_LABELS[k], fmt(pl), fmt(pp), pr, fmt(ol), fmt(op), orr])
+        if k == "ct_s":
+            ol, op = ours["ladrc"].get("ct_1e-3_s"), ours[ppc].get("ct_1e-3_s")
+            rows.append(["CT at 1e-3 deg [s]", "—", "—", "—", fmt(ol), fmt(op), ratio(ol, op)])
     return _grid(header, rows, markdown)

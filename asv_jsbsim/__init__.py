@@ -1,3 +1,8 @@
 """asv-jsbsim: LADRC-PPC pitch control of an air-breathing supersonic vehicle on JSBSim."""
 
 __version__ = "0.1.0"
+
+from .runner import run_scenario  # noqa: E402
+from .scenario import load_scenario  # noqa: E402
+
+__all__ = ["__version__", "load_scenario", "run_scenario"]

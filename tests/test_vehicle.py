@@ -1,0 +1,157 @@
+"""asv_jsbsim.vehicle: the XML gives the vehicle numbers; bad names and files give clear errors.
+
+Expected values are the project's vehicle definition (brief) and the paper's sect. 4.2
+coefficients, hard-coded here as the independent truth.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asv_jsbsim.vehicle import (
+    AIRCRAFT_ROOT,
+    VehicleDataError,
+    aircraft_dir,
+    load_reset,
+    load_vehicle,
+)
+
+# brief: L = 8 m, d = 0.6 m, m = 2000 kg, Jz = Izz = m L^2/12, Ixx = m d^2/8
+L, D, M = 8.0, 0.6, 2000.0
+
+
+def test_vehicle_numbers_from_xml():
+    v = load_vehicle()
+    assert v.name == "asv"
+    # XML values are written to 8 significant digits (S) / 11 (inertias in slug ft^2)
+    assert v.S_m2 == pytest.approx(math.pi * D**2 / 4, rel=1e-8)
+    assert (v.L_m, v.span_m, v.mass_kg) == (L, D, M)
+    assert v.Jz_kgm2 == pytest.approx(M * L**2 / 12, rel=1e-9)
+    assert v.Izz_kgm2 == pytest.approx(M * L**2 / 12, rel=1e-9)
+    assert v.Ixx_kgm2 == pytest.approx(M * D**2 / 8, rel=1e-9)
+    # paper sect. 4.2, exactly as printed
+    assert (v.m0, v.m_alpha, v.m_alpha2, v.m_delta) == (0.0005, -0.018, -0.003, -0.035)
+    # ours (brief)
+    assert (v.cl_alpha, v.cl_delta, v.cd0, v.cd_alpha2, v.cmq) == (0.35, 0.02, 0.45, 0.006, -20.0)
+    assert (v.elevator_limit_deg, v.elevator_rate_limit_deg_s) == (20.0, 300.0)
+    assert v.actuator_bandwidth_rad_s == 150.0
+    # reset file: H = 12 km, V = 1000 m/s (paper sect. 4.2)
+    assert (v.cruise_altitude_m, v.cruise_speed_mps) == (12000.0, 1000.0)
+
+
+def test_reset_point():
+    r = load_reset()
+    assert (r.altitude_m, r.speed_mps) == (12000.0, 1000.0)
+    assert (r.gamma_deg, r.psi_deg, r.latitude_deg, r.longitude_deg) == (0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.jsbsim
+def test_vehicle_matches_what_jsbsim_loaded():
+    from asv_jsbsim.fdm import FT, create_fdm, set_cruise_ic
+
+    v, fdm = load_vehicle(), create_fdm()
+    set_cruise_ic(fdm)  # mass properties are computed by the first run
+    slug = 0.45359237 * 9.80665 / FT
+    # JSBSim's own M->FT factor 3.2808399 (1.5e-9 off the exact one); slug*ft^2 written as-is
+    assert fdm["metrics/Sw-sqft"] * FT**2 == pytest.approx(v.S_m2, rel=1e-8)
+    assert fdm["metrics/cbarw-ft"] * FT == pytest.approx(v.L_m, rel=1e-8)
+    assert fdm["metrics/bw-ft"] * FT == pytest.approx(v.span_m, rel=1e-8)
+    assert fdm["inertia/iyy-slugs_ft2"] * slug * FT**2 == pytest.approx(v.Jz_kgm2, rel=1e-9)
+    assert fdm["inertia/mass-slugs"] * slug == pytest.approx(v.mass_kg, rel=1e-6)
+    assert fdm["asv/aero/m-delta-per-deg"] == v.m_delta
+    assert fdm["fcs/elevator-limit-deg"] == v.elevator_limit_deg
+
+
+@pytest.mark.parametrize("name", ["../asv", "asv/../asv", "a/b", "..", ".", "", "a\\b", "/etc"])
+def test_bad_names_are_rejected(name):
+    with pytest.raises(VehicleDataError, match="invalid aircraft name"):
+        load_vehicle(name)
+
+
+def test_bad_reset_and_missing_aircraft():
+    with pytest.raises(VehicleDataError, match="invalid reset file name"):
+        load_vehicle(reset="../cruise_12km")
+    with pytest.raises(VehicleDataError, match=r"aircraft file not found: .*nope\.xml"):
+        load_vehicle("nope")
+    with pytest.raises(VehicleDataError, match=r"reset file not found: .*missing\.xml"):
+        load_reset("missing")
+
+
+def _copy(tmp_path: Path) -> Path:
+    shutil.copytree(AIRCRAFT_ROOT / "asv", tmp_path / "aircraft" / "asv")
+    return tmp_path / "aircraft" / "asv" / "asv.xml"
+
+
+def test_missing_element_names_file_and_element(tmp_path):
+    xml = _copy(tmp_path)
+    xml.write_text(re.sub(r"<chord[^>]*>[^<]*</chord>", "", xml.read_text()))
+    with pytest.raises(VehicleDataError, match=r"asv\.xml: missing element <metrics/chord>"):
+        load_vehicle(root=tmp_path)
+
+
+def test_missing_property_names_it(tmp_path):
+    xml = _copy(tmp_path)
+    xml.write_text(xml.read_text().replace("asv/aero/m-delta-per-deg </property>", "x </property>"))
+    with pytest.raises(VehicleDataError, match="'asv/aero/m-delta-per-deg' is not declared"):
+        load_vehicle(root=tmp_path)
+
+
+def test_missing_system_file_and_bad_units(tmp_path):
+    xml = _copy(tmp_path)
+    (xml.parent / "Systems" / "elevator.xml").unlink()
+    with pytest.raises(VehicleDataError, match=r"system file 'elevator' not found"):
+        load_vehicle(root=tmp_path)
+    shutil.rmtree(tmp_path / "aircraft")
+    xml = _copy(tmp_path)
+    xml.write_text(xml.read_text().replace('<chord unit="M">', '<chord unit="FURLONG">'))
+    with pytest.raises(VehicleDataError, match=r"<chord> has unsupported unit 'FURLONG'"):
+        load_vehicle(root=tmp_path)
+
+
+def test_units_are_honoured(tmp_path):
+    """The same vehicle written in imperial units (JSBSim defaults) reads the same in SI."""
+    xml = _copy(tmp_path)
+    text = xml.read_text()
+    ft = 0.3048
+    text = re.sub(r'<chord unit="M"> 8.0 </chord>', f"<chord> {8.0 / ft!r} </chord>", text)
+    text = text.replace(
+        '<wingarea unit="M2"> 0.28274334 </wingarea>',
+        f'<wingarea unit="FT2"> {0.28274334 / ft**2!r} </wingarea>',
+    )
+    text = text.replace(
+        '<emptywt unit="KG"> 2000.0 </emptywt>', f"<emptywt> {2000.0 / 0.45359237!r} </emptywt>"
+    )
+    text = text.replace('<ixx unit="SLUG*FT2"> 66.380593435 </ixx>',
+                        f'<ixx unit="KG*M2"> {90.0!r} </ixx>')  # fmt: skip
+    xml.write_text(text)
+    reset = xml.parent / "cruise_12km.xml"
+    rt = reset.read_text().replace(
+        '<vt unit="M/S"> 1000.0 </vt>', f"<vt> {1000.0 / (1852 / 3600)!r} </vt>"
+    )  # default KTS
+    reset.write_text(
+        rt.replace(
+            '<altitudeMSL unit="M"> 12000.0 </altitudeMSL>',
+            f'<altitudeMSL unit="FT"> {12000 / ft!r} </altitudeMSL>',
+        )
+    )
+    a, b = load_vehicle(), load_vehicle(root=tmp_path)
+    for field in ("L_m", "S_m2", "mass_kg", "Ixx_kgm2", "cruise_speed_mps", "cruise_altitude_m"):
+        assert getattr(b, field) == pytest.approx(getattr(a, field), rel=1e-9), field
+
+
+def test_aircraft_dir_and_env_override(tmp_path):
+    assert aircraft_dir() == (AIRCRAFT_ROOT / "asv").resolve()
+    env = dict(os.environ, ASV_JSBSIM_ROOT=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", "import asv_jsbsim.vehicle as v; print(v.AIRCRAFT_ROOT)"],
+        capture_output=True, text=True, env=env, check=True,
+    )  # fmt: skip
+    assert Path(out.stdout.strip()) == tmp_path.resolve() / "aircraft"

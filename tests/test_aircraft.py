@@ -2,7 +2,7 @@
 
 Truths used here, none of them taken from the XML: the paper's eq. (2) with its sect. 4.2
 coefficients (hard-coded below), the vehicle definition of the project brief (L = 8 m,
-d = 0.6 m, m = 2000 kg, Jz = m L^2 / 12), the 1976 U.S. Standard Atmosphere table, and
+d = 0.6 m, m = 2000 kg, Jz = 13333.33 kg m^2), the 1976 U.S. Standard Atmosphere table, and
 WGS84 gravity.  Tolerances are stated next to each check with where they come from.
 """
 
@@ -44,7 +44,7 @@ H_PAPER, V_PAPER = 12000.0, 1000.0  # m, m/s (sect. 4.2)
 # Vehicle definition of the project (brief), SI.
 L_REF, D_REF, MASS = 8.0, 0.6, 2000.0
 S_REF = math.pi * D_REF**2 / 4.0
-JZ = MASS * L_REF**2 / 12.0
+JZ = MASS * (0.3227486 * L_REF) ** 2  # radius of gyration 0.3227 L: Jz = 13333.33 kg m^2
 CMQ = -20.0  # per rad, our pitch damping
 # WGS84 (JSBSim's default planet) for the round-Earth effective gravity at the equator.
 WGS84_GM, WGS84_J2, WGS84_A, OMEGA_E = 3.986004418e14, 1.08262982e-3, 6378137.0, 7.292115e-5

@@ -24,7 +24,7 @@ from asv_jsbsim.vehicle import (
     load_vehicle,
 )
 
-# brief: L = 8 m, d = 0.6 m, m = 2000 kg, Jz = Izz = m L^2/12, Ixx = m d^2/8
+# brief: L = 8 m, d = 0.6 m, m = 2000 kg, Jz = Izz = 13333.33 kg m^2 (k = 0.3227 L), Ixx = m d^2/8
 L, D, M = 8.0, 0.6, 2000.0
 
 
@@ -34,8 +34,8 @@ def test_vehicle_numbers_from_xml():
     # XML values are written to 8 significant digits (S) / 11 (inertias in slug ft^2)
     assert v.S_m2 == pytest.approx(math.pi * D**2 / 4, rel=1e-8)
     assert (v.L_m, v.span_m, v.mass_kg) == (L, D, M)
-    assert v.Jz_kgm2 == pytest.approx(M * L**2 / 12, rel=1e-9)
-    assert v.Izz_kgm2 == pytest.approx(M * L**2 / 12, rel=1e-9)
+    assert v.Jz_kgm2 == pytest.approx(40000.0 / 3.0, rel=1e-9)
+    assert v.Izz_kgm2 == pytest.approx(40000.0 / 3.0, rel=1e-9)
     assert v.Ixx_kgm2 == pytest.approx(M * D**2 / 8, rel=1e-9)
     # paper sect. 4.2, exactly as printed
     assert (v.m0, v.m_alpha, v.m_alpha2, v.m_delta) == (0.0005, -0.018, -0.003, -0.035)

@@ -46,10 +46,12 @@
          which would make the 6-DOF pitch inertia differ from the reduced model's Jz. -->
     <!-- [ours] Ixx = m d^2 / 8 = 90 kg m^2 (solid cylinder about its axis) -->
     <ixx unit="SLUG*FT2"> 66.380593435 </ixx>
-    <!-- [ours] Iyy = Jz = m L^2 / 12 = 10666.667 kg m^2 (slender rod); the paper's Jz -->
-    <iyy unit="SLUG*FT2"> 7867.3295923 </iyy>
+    <!-- [ours] Iyy = Jz = m (0.323 L)^2 = 13333.333 kg m^2: radius of gyration 0.323 L, a little
+         above a uniform rod's 0.289 L (warhead forward, engine aft). It sets the lumped
+         q̄SL/Jz = 26.5 1/s^2 that docs/parameters.md calibrates against Table 1. The paper's Jz -->
+    <iyy unit="SLUG*FT2"> 9834.1619903 </iyy>
     <!-- [ours] Izz = Iyy (axisymmetric body) -->
-    <izz unit="SLUG*FT2"> 7867.3295923 </izz>
+    <izz unit="SLUG*FT2"> 9834.1619903 </izz>
     <!-- [ours] 2000 kg: BrahMos-class cruise mass without booster -->
     <emptywt unit="KG"> 2000.0 </emptywt>
     <!-- [ours] CG at mid-body -->

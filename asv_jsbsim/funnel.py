@@ -7,8 +7,6 @@ arrays with one implementation.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 #: Default clamp margin δ: |λ| is kept ≤ 1 − δ before atanh, so ε is bounded by
@@ -19,21 +17,23 @@ DEFAULT_CLAMP_MARGIN = 1e-6
 def ppf(t, rho0: float, rho_inf: float, kappa: float):
     """Prescribed performance function ρ(t) = (ρ0 − ρ∞)·exp(−κt) + ρ∞ (eqs. 6, 14)."""
     if isinstance(t, float | int):
-        return (rho0 - rho_inf) * math.exp(-kappa * t) + rho_inf
+        # NumPy's exp, not math.exp: they differ in the last bit for some t, and a single run
+        # (floats) must give exactly the numbers of the same run inside a vectorised batch.
+        return float((rho0 - rho_inf) * np.exp(-kappa * float(t)) + rho_inf)
     return (rho0 - rho_inf) * np.exp(-kappa * np.asarray(t, dtype=float)) + rho_inf
 
 
 def transform(eps):
     """Error transformation T(ε) = tanh(ε) (eq. 8): smooth, increasing, in (−1, 1)."""
     if isinstance(eps, float | int):
-        return math.tanh(eps)
+        return float(np.tanh(float(eps)))  # NumPy for floats too: bit-identical to arrays
     return np.tanh(eps)
 
 
 def inverse_transform(lam):
     """ε = T⁻¹(λ) = ½[ln(1 + λ) − ln(1 − λ)] = atanh(λ) (eqs. 9, 15); needs |λ| < 1."""
     if isinstance(lam, float | int):
-        return math.atanh(lam)
+        return float(np.arctanh(float(lam)))  # NumPy for floats too: bit-identical to arrays
     return np.arctanh(lam)
 
 

@@ -2,7 +2,7 @@
 
 __version__ = "0.1.0"
 
-from .runner import run_scenario  # noqa: E402
-from .scenario import load_scenario  # noqa: E402
+from .runner import run_scenario
+from .scenario import load_scenario
 
 __all__ = ["__version__", "load_scenario", "run_scenario"]

@@ -8,10 +8,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from .files import atomic_path  # noqa: E402
-from .simulation import RunResult  # noqa: E402
+from .files import atomic_path
+from .simulation import RunResult
 
 COLOURS = {"ladrc": "tab:blue", "ladrc_ppc": "tab:orange", "ladrc_ppc_printed_gain": "tab:green"}
 

@@ -71,7 +71,7 @@ class JSBSimPlant:
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
             raise ValueError(f"the sample period h = {h} s must be a whole multiple of JSBSim's "
                              f"dt = {self.dt} s")
-        self.frames = int(round(ratio))
+        self.frames = round(ratio)
         self.speed_hold, self.flat_earth = speed_hold, flat_earth
         self.limits = (elevator_limit_deg, elevator_rate_limit_deg_s)
         self.ablation = dict(ablation or {})

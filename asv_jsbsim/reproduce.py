@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
-from .files import write_json, write_text
 from .figures import plot_comparison
+from .files import write_json, write_text
 from .report import comparison_table, fmt
 from .runner import SCENARIO_DIR, build_controller, build_plant, run_scenario
 from .scenario import Scenario, load_scenario
@@ -39,7 +39,7 @@ def sensitivity(sc: Scenario, controllers: Sequence[str] = ("ladrc", "ladrc_ppc"
         for name in controllers:
             plant = build_plant(sc, "reduced", n_runs=len(grid), perturbations={"jz_scale": jz})
             ctrl = build_controller(name, sc.controllers[name], plant.b0, sc.sample_period_s)
-            n = int(round(horizon / sc.sample_period_s))
+            n = round(horizon / sc.sample_period_s)
             cmd = np.outer(np.ones(n), amp)
             out[name] = simulate(plant, ctrl, cmd, horizon, record=False).metrics
         for i, (kf, c) in enumerate(grid):

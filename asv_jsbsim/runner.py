@@ -15,8 +15,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-import numpy as np
-
 from .actuator import IDEAL, Actuator
 from .controllers import LADRC, LADRCPPC
 from .plant import Plant
@@ -54,8 +52,7 @@ def jsbsim_trim_alpha(aircraft: str, altitude_m: float, speed_mps: float) -> flo
     """JSBSim's trimmed α (deg) at the flight condition (for the reduced model about trim)."""
     from .fdm import create_fdm, set_cruise_ic, trim
 
-    fdm = create_fdm(aircraft=aircraft) if "aircraft" in create_fdm.__code__.co_varnames else (
-        create_fdm())
+    fdm = create_fdm(name=aircraft)
     set_cruise_ic(fdm, altitude_m, speed_mps)
     return trim(fdm).alpha_deg
 
@@ -163,8 +160,3 @@ def run_scenario(
         res.params["scenario"] = sc.model_dump(mode="json")
         out[name] = res
     return ScenarioResult(sc, kind, out)
-
-
-def finite_or_none(x) -> float | None:
-    x = float(x)
-    return x if np.isfinite(x) else None

@@ -98,7 +98,7 @@ def simulate(
     (n, n_runs) of command samples. Returns a :class:`RunResult`.
     """
     h, n_runs = plant.h, plant.n_runs
-    n = int(round(duration_s / h))
+    n = round(duration_s / h)
     if n < 1:
         raise ValueError(f"duration {duration_s} s is shorter than one sample period {h} s")
     t = np.arange(n) * h

@@ -8,8 +8,13 @@ from pathlib import Path
 import pytest
 
 from asv_jsbsim.runner import SCENARIO_DIR, shipped_scenarios
-from asv_jsbsim.scenario import (ScenarioError, json_schema, load_scenario, parse_scenario,
-                                 scenario_purpose)
+from asv_jsbsim.scenario import (
+    ScenarioError,
+    json_schema,
+    load_scenario,
+    parse_scenario,
+    scenario_purpose,
+)
 
 REQUIRED = {"case1_nominal", "case2_perturbed", "case3_montecarlo", "doublet", "sine_tracking",
             "large_step", "gust", "actuator_saturation"}
@@ -17,7 +22,7 @@ REQUIRED = {"case1_nominal", "case2_perturbed", "case3_montecarlo", "doublet", "
 
 def test_all_required_scenarios_ship_with_a_purpose():
     names = {p.stem for p in shipped_scenarios()}
-    assert REQUIRED <= names
+    assert names >= REQUIRED
     for p in shipped_scenarios():
         sc = load_scenario(p)
         assert sc.name == p.stem

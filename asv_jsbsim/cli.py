@@ -46,8 +46,11 @@ def _telemetry(args, out: Path, name: str):
     mode = getattr(args, "rerun", None)
     if mode == "off":
         return None
-    from .telemetry import Telemetry, parse_rerun_mode
-
+    try:
+        from .telemetry import Telemetry, parse_rerun_mode
+    except ImportError as err:  # rerun-sdk missing or broken: run on, say so
+        print(f"note: Rerun telemetry unavailable ({err}); no recording", file=sys.stderr)
+        return None
     try:
         parsed = parse_rerun_mode(mode or "save")
     except ValueError as err:

@@ -1,0 +1,386 @@
+"""Rerun telemetry: modes, round trips through .rrd files, blueprint, headless and serve sinks."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from asv_jsbsim import telemetry as tm
+from asv_jsbsim.commands import Step
+from asv_jsbsim.controllers import LADRC, LADRCPPC
+from asv_jsbsim.plant import Sample
+from asv_jsbsim.simulation import RunResult, simulate
+from asv_jsbsim.telemetry import RerunMode, Telemetry, parse_rerun_mode
+
+
+@pytest.fixture(autouse=True)
+def _strict():
+    rr.set_strict_mode(True)
+    yield
+    rr.set_strict_mode(False)
+
+
+class StubPlant:
+    """ẍ = −4x − ẋ + b·u (explicit Euler), a stand-in for the reduced model."""
+
+    def __init__(self, h: float = 1e-3, b: float = -10.0) -> None:
+        self.h, self.n_runs, self.b0 = h, 1, b
+
+    def reset(self) -> Sample:
+        self.x, self.v, self.u = np.zeros(1), np.zeros(1), np.zeros(1)
+        return self._sample()
+
+    def step(self, u) -> Sample:
+        self.u = np.broadcast_to(np.asarray(u, float), (1,)).copy()
+        f = -4.0 * self.x - self.v
+        self.x, self.v = self.x + self.h * self.v, self.v + self.h * (f + self.b0 * self.u)
+        return self._sample()
+
+    def _sample(self) -> Sample:
+        return Sample(t=0.0, theta=self.x.copy(), q=self.v.copy(), alpha=self.x + 2.0,
+                      u_applied=self.u.copy(),
+                      extras={"f_true": -4.0 * self.x - self.v, "psi_deg": np.full(1, 90.0),
+                              "speed_mps": np.full(1, 1000.0)})
+
+    def set_perturbation(self, name: str, value) -> None:
+        pass
+
+    def describe(self) -> dict:
+        return {"plant": "stub", "h_s": self.h}
+
+
+def run_pair(duration: float = 1.0, observers=None) -> list[RunResult]:
+    """LADRC and LADRC-PPC on the stub plant; 1.0 s at 250-sample chunks ends on a partial one."""
+    out = []
+    for ctrl in (LADRC(b0=-10.0), LADRCPPC(b0=-10.0)):
+        obs = [observers(ctrl.name)] if observers else []
+        out.append(simulate(StubPlant(), ctrl, Step(amplitude_deg=1.0), duration,
+                            observers=obs, chunk=300))
+    return out
+
+
+def read_scalars(rrd: Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    """(sim_time ns, values) of one Scalars entity, sorted by time."""
+    idx, vals = [], []
+    for ch in RrdReader(rrd).stream().filter(content=entity, is_static=False).to_chunks():
+        rb = ch.to_record_batch()
+        if ch.entity_path == entity and "Scalars:scalars" in rb.schema.names:
+            idx.append(rb.column(tm.TIMELINE).cast(pa.int64()).to_numpy())
+            vals.append(np.array([v[0] for v in rb.column("Scalars:scalars").to_pylist()]))
+    assert idx, f"no data for {entity}"
+    i, v = np.concatenate(idx), np.concatenate(vals)
+    order = np.argsort(i, kind="stable")
+    return i[order], v[order]
+
+
+def entities(rrd: Path) -> set[str]:
+    return {ch.entity_path for ch in RrdReader(rrd).stream().to_chunks()}
+
+
+def static_names(rrd: Path, entity: str) -> list[str]:
+    for ch in RrdReader(rrd).stream().filter(content=entity, is_static=True).to_chunks():
+        rb = ch.to_record_batch()
+        if ch.entity_path == entity and "SeriesLines:names" in rb.schema.names:
+            return rb.column("SeriesLines:names").to_pylist()[0]
+    return []
+
+
+def expected(res: RunResult) -> dict[str, np.ndarray]:
+    c = {k: v[: res.n_done, 0] for k, v in res.channels.items()}
+    lab = res.controller
+    out = {"/pitch/command": c["command"], f"/pitch/theta/{lab}": c["theta"],
+           f"/error/{lab}": c["error"], f"/rate/q/{lab}": c["q"], f"/alpha/{lab}": c["alpha"],
+           f"/elevator/cmd/{lab}": c["u_cmd"], f"/elevator/applied/{lab}": c["u_applied"],
+           f"/leso/z1/{lab}": c["z1"], f"/leso/z2/{lab}": c["z2"], f"/leso/z3/{lab}": c["z3"],
+           f"/leso/f_true/{lab}": c["f_true"], f"/flight/speed/{lab}": c["speed_mps"]}
+    if "rho" in c:
+        out |= {f"/pitch/funnel_upper/{lab}": c["command"] + c["rho"],
+                f"/pitch/funnel_lower/{lab}": c["command"] - c["rho"],
+                f"/error/funnel/{lab}/upper": c["rho"], f"/error/funnel/{lab}/lower": -c["rho"],
+                f"/ppc/rho/{lab}": c["rho"], f"/ppc/lambda/{lab}": c["lambda"]}
+    return out
+
+
+def check_recording(rrd: Path, results: list[RunResult]) -> None:
+    ents = entities(rrd)
+    for res in results:
+        t_ns = np.round(res.t[: res.n_done] * 1e9).astype(np.int64)
+        for path, values in expected(res).items():
+            assert path in ents, path
+            t, v = read_scalars(rrd, path)
+            np.testing.assert_array_equal(t, t_ns, err_msg=path)
+            np.testing.assert_array_equal(v, values, err_msg=path)
+        np.testing.assert_allclose(t_ns / 1e9, res.t[: res.n_done], rtol=0, atol=1e-12)
+        assert {f"/vehicle/{res.controller}", f"/vehicle/{res.controller}/body"} <= ents
+    assert "/pitch/funnel_upper/ladrc" not in ents  # the funnel is PPC only
+    assert static_names(rrd, "/pitch/theta/ladrc_ppc") == ["θ ladrc_ppc"]
+    (rec,) = RrdReader(rrd).recordings()
+    assert rec.application_id == tm.APP_ID
+
+
+def test_observer_stream_roundtrip(tmp_path):
+    path = tmp_path / "cmp.rrd"
+    with Telemetry(parse_rerun_mode(f"save={path}"), recording_name="cmp") as tel:
+        results = run_pair(observers=tel.observer)
+        for r in results:  # already streamed: nothing is sent twice
+            tel.log_result(r, r.controller)
+    assert tel.path == path
+    assert all(r.n_done == 1000 for r in results)
+    check_recording(path, results)
+
+
+def test_log_result_roundtrip_and_default_path(tmp_path):
+    results = run_pair()
+    tel = Telemetry(parse_rerun_mode("save"), recording_name="case 1", default_path=tmp_path)
+    for r in results:
+        tel.log_result(r, r.controller)
+    path = tel.close()
+    assert path == tmp_path / "case_1.rrd"
+    check_recording(path, results)
+
+
+def test_attitude_transforms_are_decimated(tmp_path):
+    path = tmp_path / "att.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="att") as tel:
+        (res,) = run_pair(observers=tel.observer)[:1]
+    t, q = [], []
+    for ch in RrdReader(path).stream().filter(content="/vehicle/ladrc").to_chunks():
+        rb = ch.to_record_batch()
+        if ch.entity_path == "/vehicle/ladrc" and "Transform3D:quaternion" in rb.schema.names:
+            t.append(rb.column(tm.TIMELINE).cast(pa.int64()).to_numpy())
+            q += rb.column("Transform3D:quaternion").to_pylist()
+    t_all = np.concatenate(t)
+    order = np.argsort(t_all)
+    step = round(1 / (tm.ATTITUDE_RATE_HZ * res.h))
+    ks = np.arange(0, 1000, step)
+    np.testing.assert_array_equal(t_all[order], ks * 1_000_000)
+    # heading is shown relative to the initial ψ (90° here): a pure pitch about body y
+    theta = res.channel("theta")[ks]
+    q = np.asarray(q)[order]
+    want = tm.euler_to_quaternion_xyzw(0.0, theta, 0.0)
+    np.testing.assert_allclose(q.reshape(-1, 4), want, atol=1e-6)
+
+
+def test_euler_quaternion_convention():
+    # +30° pitch turns the nose (body x) up: z < 0 in NED
+    x, y, z, w = tm.euler_to_quaternion_xyzw(0.0, 30.0, 0.0)
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    np.testing.assert_allclose(r @ [1, 0, 0], [np.cos(np.pi / 6), 0, -0.5], atol=1e-12)
+    # 3-2-1: R = Rz(ψ)Ry(ϑ)Rx(φ)
+    phi, th, psi = np.radians([10.0, 20.0, 30.0])
+    rx = np.array([[1, 0, 0], [0, np.cos(phi), -np.sin(phi)], [0, np.sin(phi), np.cos(phi)]])
+    ry = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
+    rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
+    x, y, z, w = tm.euler_to_quaternion_xyzw(10.0, 20.0, 30.0)
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    np.testing.assert_allclose(r, rz @ ry @ rx, atol=1e-12)
+
+
+def test_blueprint_is_in_the_file(tmp_path):
+    path = tmp_path / "bp.rrd"
+    Telemetry(RerunMode("save", path=path), recording_name="bp").close()
+    reader = RrdReader(path)
+    (bp,) = reader.blueprints()
+    assert bp.application_id == tm.APP_ID
+    found: dict[str, list] = {}
+    for ch in reader.stream(store=bp).to_chunks():
+        rb = ch.to_record_batch()
+        for col in ("ViewBlueprint:space_origin", "TimePanelBlueprint:timeline"):
+            if col in rb.schema.names:
+                found.setdefault(col, []).extend(rb.column(col).to_pylist()[0])
+    assert {"/pitch", "/error", "/elevator", "/leso", "/vehicle"} <= set(
+        found["ViewBlueprint:space_origin"])
+    assert found["TimePanelBlueprint:timeline"] == [tm.TIMELINE]
+
+
+def test_colours_are_distinct_per_controller():
+    tel = Telemetry("off", recording_name="c")
+    names = ["ladrc", "ladrc_ppc", "ladrc_ppc_printed_gain", "x", "y"]
+    cols = [tel.colour_for(n) for n in names]
+    assert len(set(cols)) == len(cols)
+    assert cols[:3] == [tm.CONTROLLER_COLOURS[n] for n in names[:3]]
+
+
+def test_headless_spawn_falls_back_to_save(tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    res = run_pair(0.1)[0]
+    t0 = time.perf_counter()
+    tel = Telemetry(parse_rerun_mode("spawn"), recording_name="hl",
+                    default_path=tmp_path / "hl.rrd")
+    tel.log_result(res)
+    path = tel.close()
+    assert time.perf_counter() - t0 < 3.0  # no 11 s stall waiting for a viewer
+    assert path == tmp_path / "hl.rrd" and tel.mode.kind == "save"
+    err = capsys.readouterr().err
+    assert "no display" in err and str(path) in err
+    assert "/pitch/theta/ladrc" in entities(path)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_connect_without_viewer_falls_back_to_save(tmp_path, capsys):
+    tel = Telemetry(parse_rerun_mode(f"connect=127.0.0.1:{free_port()}"), recording_name="c",
+                    default_path=tmp_path)
+    assert tel.close() == tmp_path / "c.rrd"
+    assert "no Rerun viewer is listening" in capsys.readouterr().err
+
+
+def test_off_mode_does_nothing(tmp_path):
+    with Telemetry(parse_rerun_mode("off"), recording_name="off",
+                   default_path=tmp_path) as tel:
+        run_pair(0.1, observers=tel.observer)
+    assert tel.close() is None and not list(tmp_path.iterdir())
+
+
+def test_realtime_paces_to_wall_clock(tmp_path):
+    with Telemetry(RerunMode("save", path=tmp_path / "rt.rrd"), recording_name="rt",
+                   realtime=True) as tel:
+        t0 = time.perf_counter()
+        simulate(StubPlant(), LADRC(b0=-10.0), Step(), 0.4, observers=[tel.observer("ladrc")],
+                 chunk=100)
+        elapsed = time.perf_counter() - t0
+    assert 0.28 <= elapsed < 2.0  # the first chunk starts the clock: ≥ 0.3 s of pacing
+
+
+def _listen_addresses(port: int) -> set[str]:
+    """Local IPv4 addresses listening on ``port`` (Linux /proc/net/tcp)."""
+    out = set()
+    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        local, state = line.split()[1], line.split()[3]
+        ip_hex, port_hex = local.split(":")
+        if state == "0A" and int(port_hex, 16) == port:
+            out.add(socket.inet_ntoa(bytes.fromhex(ip_hex)[::-1]))
+    return out
+
+
+def test_serve_binds_to_localhost_and_delivers(tmp_path, capsys):
+    grpc, web = free_port(), free_port()
+    if grpc == web:
+        pytest.skip("could not get two free ports")
+    try:
+        tel = Telemetry(parse_rerun_mode(f"serve=:{grpc}:{web}"), recording_name="srv")
+    except RuntimeError as exc:
+        pytest.skip(f"could not bind the serve ports: {exc}")
+    server = tel.server
+    assert server is not None
+    try:
+        assert tel.web_url is not None and tel.web_url in capsys.readouterr().err
+        if Path("/proc/net/tcp").exists():
+            assert _listen_addresses(grpc) == {"127.0.0.1"}
+            assert _listen_addresses(web) == {"127.0.0.1"}
+        with urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=5) as page:
+            assert page.status == 200
+        tel.log_result(run_pair(0.1)[0])
+        assert tel.close() is None  # flushes; the server keeps serving (keep_serving=True)
+        assert f"kill {server.pid}" in capsys.readouterr().err
+        assert server.poll() is None
+        # a late client still gets the buffered recording
+        dl = subprocess.Popen([tm.rerun_binary(), "download", tel.grpc_url, "-o", str(tmp_path)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            got, deadline = False, time.monotonic() + 10
+            while not got and time.monotonic() < deadline:
+                time.sleep(0.2)
+                for f in tmp_path.glob("*.rrd"):
+                    try:
+                        with warnings.catch_warnings():  # no footer yet
+                            warnings.simplefilter("ignore")
+                            got = got or "/pitch/theta/ladrc" in entities(f)
+                    except Exception:  # file still being written
+                        pass
+            assert got, "the served recording did not reach a late client"
+        finally:
+            dl.kill()
+            dl.wait(timeout=5)
+    finally:
+        tel.server = server
+        tel.stop_server()
+    assert server.poll() is not None
+    for port in (grpc, web):  # released
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", port))
+
+
+@pytest.mark.parametrize(("text", "mode"), [
+    ("spawn", RerunMode("spawn")),
+    (" Spawn ", RerunMode("spawn")),
+    ("off", RerunMode("off")),
+    ("connect", RerunMode("connect", url=tm.DEFAULT_CONNECT_URL)),
+    ("connect=10.0.0.5:9877", RerunMode("connect", url="rerun+http://10.0.0.5:9877/proxy")),
+    ("connect=9877", RerunMode("connect", url="rerun+http://127.0.0.1:9877/proxy")),
+    ("connect=rerun+https://viewer.lan:443/proxy",
+     RerunMode("connect", url="rerun+https://viewer.lan:443/proxy")),
+    ("serve", RerunMode("serve", host="127.0.0.1", port=9876, web_port=9090)),
+    ("serve=0.0.0.0:9000", RerunMode("serve", host="0.0.0.0", port=9000, web_port=9090)),
+    ("serve=:9000:9001", RerunMode("serve", host="127.0.0.1", port=9000, web_port=9001)),
+    ("serve=[::1]:9000", RerunMode("serve", host="::1", port=9000, web_port=9090)),
+    ("serve=localhost", RerunMode("serve", host="localhost")),
+    ("save", RerunMode("save")),
+    ("save=out/run.rrd", RerunMode("save", path=Path("out/run.rrd"))),
+])
+def test_parse_accepts(text, mode):
+    assert parse_rerun_mode(text) == mode
+    assert parse_rerun_mode(str(mode)) == mode  # str() round-trips
+
+
+@pytest.mark.parametrize(("text", "msg"), [
+    ("", "empty"),
+    ("viewer", "unknown Rerun mode"),
+    ("spawn=1", "takes no value"),
+    ("off=x", "takes no value"),
+    ("save=", "nothing after"),
+    ("save=run.txt", "must end in .rrd"),
+    ("connect=http://host:9876/proxy", "scheme"),
+    ("connect=rerun+http://host:9876/", "path /proxy"),
+    ("connect=host:99999", "1..65535"),
+    ("connect=host:x", "integer"),
+    ("serve=:0", "1..65535"),
+    ("serve=h:1:2:3", "HOST:PORT"),
+    ("serve=:9000:9000", "must differ"),
+    ("serve=[::1", "IPv6"),
+    ("serve=a b:1", "bad host"),
+])
+def test_parse_rejects(text, msg):
+    with pytest.raises(ValueError, match=msg):
+        parse_rerun_mode(text)
+
+
+def test_hierarchical_labels_group_commands_and_colours(tmp_path):
+    ladrc, ppc = run_pair(0.2)
+    path = tmp_path / "groups.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="g") as tel:
+        for label, res in [("case1/reduced/ladrc", ladrc), ("case1/reduced/ladrc_ppc", ppc),
+                           ("case2/jsbsim/ladrc", ladrc)]:
+            tel.log_result(res, label)
+        blue, orange = tm.CONTROLLER_COLOURS["ladrc"], tm.CONTROLLER_COLOURS["ladrc_ppc"]
+        assert tel.colour_for("case1/reduced/ladrc") == blue
+        assert tel.colour_for("case1/reduced/ladrc_ppc") == orange
+        assert tel.colour_for("case2/jsbsim/ladrc") not in (blue, orange)
+    ents = entities(path)
+    assert {"/pitch/command/case1/reduced", "/pitch/command/case2/jsbsim",
+            "/pitch/theta/case1/reduced/ladrc", "/error/funnel/case1/reduced/ladrc_ppc/upper",
+            "/vehicle/case2/jsbsim/ladrc/body"} <= ents
+    assert "/pitch/command" not in ents
+    _, v = read_scalars(path, "/pitch/theta/case2/jsbsim/ladrc")
+    np.testing.assert_array_equal(v, ladrc.channel("theta"))

@@ -103,11 +103,20 @@ class ReducedPitchModel:
         self.x1 = np.full(n, 0.0) + self._initial[0]
         self.x2 = np.full(n, 0.0) + self._initial[1]
         self.delta = np.zeros(n)  # actuator output, deviation from delta_op
+        self._refresh()
         return self._sample(self.delta)
 
     def set_perturbation(self, name: str, value) -> None:
         check_perturbation(name)
         self.p[name] = np.broadcast_to(np.asarray(value, float), (self.n_runs,)).copy()
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """Terms that change only with the perturbations, computed once, not per RK4 stage."""
+        p = self.p
+        self._gust_deg = np.degrees(np.arctan2(p["gust_vertical_mps"], self.condition.speed_mps))
+        self._k_true = self.K * p["rho_scale"] / p["jz_scale"]
+        self._b_true = self._k_true * self.vehicle.m_delta * p["m_delta_scale"]
 
     def step(self, u) -> Sample:
         u = np.broadcast_to(np.asarray(u, float), (self.n_runs,))
@@ -140,11 +149,7 @@ class ReducedPitchModel:
     # -- dynamics ----------------------------------------------------------------------------
     def alpha(self, x1):
         """α = α_op + x1 − θ + α_gust, θ = 0 (eq. 1); the gust adds atan(w/V)."""
-        gust = np.degrees(np.arctan2(self.p["gust_vertical_mps"], self.condition.speed_mps))
-        return self.alpha_op + x1 + gust
-
-    def _scale(self):
-        return self.K * self.p["rho_scale"] / self.p["jz_scale"]
+        return self.alpha_op + x1 + self._gust_deg
 
     def total_disturbance_true(self, x1):
         """f of eq. (4) with the true (perturbed) coefficients, deg/s²."""
@@ -152,10 +157,10 @@ class ReducedPitchModel:
         a = self.alpha(x1)
         cm = (v.m0 * p["m0_scale"] + v.m_alpha * p["m_alpha_scale"] * a
               + v.m_alpha2 * p["m_alpha2_scale"] * a * a)
-        return self._scale() * cm + p["qdot_disturbance_deg_s2"]
+        return self._k_true * cm + p["qdot_disturbance_deg_s2"]
 
     def b_true(self):
-        return self._scale() * self.vehicle.m_delta * self.p["m_delta_scale"]
+        return self._b_true
 
     def _accel(self, x1, delta):
         return self.total_disturbance_true(x1) + self.b_true() * (self.delta_op + delta)

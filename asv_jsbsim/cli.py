@@ -149,8 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     def telemetry_flags(p):
         p.add_argument("--rerun", metavar="MODE", default=None,
-                       help="spawn | connect[=ADDR] | serve[=HOST:PORT] | save=PATH | off "
-                            "(default: save a .rrd in the output folder)")
+                       help="spawn | connect[=ADDR] | serve[=HOST[:PORT[:WEB_PORT]]] | "
+                            "save[=PATH.rrd] | off (default: save a .rrd in the output folder)")
         p.add_argument("--realtime", action="store_true",
                        help="pace the simulation to wall-clock time (live viewing)")
 

@@ -62,14 +62,17 @@ class LADRC:
         self._started = False
 
     def _estimate(self, y, u_applied):
-        if not self._started:
-            self._started = True
-            return self.leso.z1, self.leso.z2, self.leso.z3
-        return self.leso.update(y, u_applied)
+        if self._started:
+            return self.leso.update(y, u_applied)
+        self._started = True
+        return self.leso.z1, self.leso.z2, self.leso.z3
 
     def update(self, t: float, y, r, u_applied):
         """One sample: update the LESO with (y, applied u) and return the elevator command."""
-        z1, z2, z3 = self._estimate(y, u_applied)
+        if self._started:
+            z1, z2, z3 = self.leso.update(y, u_applied)
+        else:
+            z1, z2, z3 = self._estimate(y, u_applied)
         return (self.kp * (r - z1) - self.kd * z2 - z3) / self.b0
 
     def telemetry(self) -> dict:
@@ -143,7 +146,7 @@ class LADRCPPC(LADRC):
 
     def update(self, t: float, y, r, u_applied):
         z1, z2, z3 = self._estimate(y, u_applied)
-        if self.restart_on_step:
+        if self.restart_on_step and (type(r) is not float or r != self._r_prev):
             self._maybe_restart(t, r, z1)
         self._r_prev = r
         rho = ppf(t - self._t_funnel, self._rho0, self.rho_inf, self.kappa)

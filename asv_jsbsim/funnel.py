@@ -19,7 +19,7 @@ def ppf(t, rho0: float, rho_inf: float, kappa: float):
     if isinstance(t, float | int):
         # NumPy's exp, not math.exp: they differ in the last bit for some t, and a single run
         # (floats) must give exactly the numbers of the same run inside a vectorised batch.
-        return float((rho0 - rho_inf) * np.exp(-kappa * float(t)) + rho_inf)
+        return (rho0 - rho_inf) * float(np.exp(-kappa * float(t))) + rho_inf
     return (rho0 - rho_inf) * np.exp(-kappa * np.asarray(t, dtype=float)) + rho_inf
 
 

@@ -15,8 +15,6 @@ that actually drove each frame of the interval just simulated (JSBSim's own
 
 from __future__ import annotations
 
-import math
-
 from .fdm import Properties, create_fdm, set_cruise_ic, trim
 from .plant import PERTURBATIONS, Sample, check_perturbation
 from .reduced_model import DEG, FlightCondition
@@ -44,10 +42,6 @@ READ = {
     "mach": "velocities/mach", "gamma": "flight-path/gamma-deg", "time": "simulation/sim-time-sec",
 }
 CMD = "fcs/elevator-cmd-deg"
-
-
-class JSBSimDiverged(RuntimeError):
-    """The 6-DOF state left the sane envelope or became non-finite."""
 
 
 class JSBSimPlant:
@@ -79,6 +73,9 @@ class JSBSimPlant:
         for name, value in (perturbations or {}).items():
             check_perturbation(name)
             self._nominal[name] = float(value)
+        #: read the plant-specific channels (``Sample.extras``) each sample; the loop turns this
+        #: off for runs that record nothing (Monte Carlo), saving ~10 property reads a sample
+        self.record_extras = True
         self.fdm = None
         self.reset()
 
@@ -95,6 +92,12 @@ class JSBSimPlant:
                                    "fcs/elevator-rate-limit-deg_sec"])
         self.r = {k: self.props.node(v) for k, v in READ.items()}
         self.cmd = self.props.node(CMD)
+        # bound methods resolved once: the per-sample loop is dominated by such lookups
+        self._get = {k: n.get_double_value for k, n in self.r.items()}
+        self._cmd_set, self._run = self.cmd.set_double_value, fdm.run
+        g = self._get
+        self._pos_get, self._theta, self._q = g["pos"], g["theta"], g["q"]
+        self._alpha, self._mach, self._alt = g["alpha"], g["mach"], g["h"]
         v, tp = self.vehicle, self.trim_point
         # the controller's nominal b = q̄SL·mδ/Jz (eq. 4) at JSBSim's trimmed q̄
         self.K = tp.qbar_pa * v.S_m2 * v.L_m / v.Jz_kgm2 * DEG
@@ -124,36 +127,42 @@ class JSBSimPlant:
         self.props.node(prop).set_double_value(factor * v)
 
     def step(self, u) -> Sample:
-        u = float(u if not hasattr(u, "__len__") else u[0])
-        self.cmd.set_double_value(u)
-        pos = self.r["pos"]
+        if type(u) is not float:
+            u = float(u if not hasattr(u, "__len__") else u[0])
+        self._cmd_set(u)
+        run, pos = self._run, self._pos_get
         acted = self._pos_prev
-        run = self.fdm.run
+        if self.frames == 1:  # the common case, without the frame loop
+            if not run():
+                return self._sample(acted - self.delta_op,
+                                    "JSBSim stopped the run (fdm.run() returned False)")
+            self._pos_prev = pos()
+            self.t += self.h
+            return self._sample(acted - self.delta_op)
         for i in range(self.frames):
             if not run():
-                raise JSBSimDiverged("JSBSim stopped (fdm.run() returned False)")
+                return self._sample(acted / (i + 1) - self.delta_op,
+                                    "JSBSim stopped the run (fdm.run() returned False)")
             if i < self.frames - 1:
-                acted += pos.get_double_value()
-        self._pos_prev = pos.get_double_value()
+                acted += pos()
+        self._pos_prev = pos()
         self.t += self.h
         return self._sample(acted / self.frames - self.delta_op)
 
-    def _sample(self, applied: float) -> Sample:
-        r = self.r
-        theta = r["theta"].get_double_value() - self.theta_op
-        q = r["q"].get_double_value() * DEG
-        pos = self._pos_prev
-        f = r["qdot"].get_double_value() * DEG - self.b0 * (pos - self.delta_op)
-        extras = {
-            "f_true": f, "elevator_deg": pos, "speed_mps": r["vt"].get_double_value() * FT,
-            "altitude_m": r["h"].get_double_value(), "mach": r["mach"].get_double_value(),
-            "gamma_deg": r["gamma"].get_double_value(), "phi_deg": r["phi"].get_double_value(),
-            "psi_deg": r["psi"].get_double_value(), "theta_abs_deg": theta + self.theta_op,
+    def _sample(self, applied: float, status: str | None = None) -> Sample:
+        theta = self._theta() - self.theta_op
+        extras = self._extras(theta) if self.record_extras else {}
+        return Sample(self.t, theta, self._q() * DEG, self._alpha(), applied, extras,
+                      self._mach(), self._alt(), status)
+
+    def _extras(self, theta: float) -> dict:
+        g, pos = self._get, self._pos_prev
+        return {
+            "f_true": g["qdot"]() * DEG - self.b0 * (pos - self.delta_op), "elevator_deg": pos,
+            "speed_mps": g["vt"]() * FT, "altitude_m": g["h"](), "mach": g["mach"](),
+            "gamma_deg": g["gamma"](), "phi_deg": g["phi"](), "psi_deg": g["psi"](),
+            "theta_abs_deg": theta + self.theta_op,
         }
-        if not (math.isfinite(theta) and math.isfinite(q)):
-            extras["diverged"] = "non-finite state"
-        return Sample(t=self.t, theta=theta, q=q, alpha=r["alpha"].get_double_value(),
-                      u_applied=applied, extras=extras)
 
     def describe(self) -> dict:
         v, tp = self.vehicle, self.trim_point

@@ -123,6 +123,53 @@ class MetricAccumulator:
                        h=self.h, ct_loose_s=self.ct_loose.copy(), **kw)
 
 
+class ScalarMetricAccumulator(MetricAccumulator):
+    """The same accumulator for one run on Python floats (the JSBSim loop's fast path).
+
+    Same operations in the same order as the array version, so the results are bit-identical
+    (tested); about 20× cheaper per sample than NumPy on length-1 arrays.
+    """
+
+    def __init__(self, h: float, funnel: bool = False) -> None:
+        self.h, self.funnel, self.n = h, funnel, 0
+        self._abs = self._sq = self._u2 = self._max_ratio = 0.0
+        self._len = self._len_loose = self._violations = 0
+        self._ct = self._ct_loose = math.nan
+
+    def add(self, e, u, rho=None) -> None:
+        a = abs(e)
+        self._abs += a
+        self._sq += a * a
+        self._u2 += u * u
+        if a <= CT_TOLERANCE_DEG:
+            self._len += 1
+            if self._len == CT_HOLD_SAMPLES and self._ct != self._ct:  # NaN: not yet converged
+                self._ct = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+        else:
+            self._len = 0
+        if a <= CT_LOOSE_TOLERANCE_DEG:
+            self._len_loose += 1
+            if self._len_loose == CT_HOLD_SAMPLES and self._ct_loose != self._ct_loose:
+                self._ct_loose = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+        else:
+            self._len_loose = 0
+        if self.funnel and rho is not None:
+            ratio = a / rho
+            if ratio > self._max_ratio:
+                self._max_ratio = ratio
+            if ratio >= 1.0:
+                self._violations += 1
+        self.n += 1
+
+    def result(self, clamp_samples=None) -> Metrics:
+        one = np.ones(1)
+        self.sum_abs, self.sum_sq, self.sum_u2 = self._abs * one, self._sq * one, self._u2 * one
+        self.ct, self.ct_loose = self._ct * one, self._ct_loose * one
+        self.max_ratio = self._max_ratio * one
+        self.violations = np.full(1, self._violations)
+        return super().result(clamp_samples)
+
+
 def metrics_from_trace(e, u, h: float, rho=None) -> Metrics:
     """Metrics of recorded traces, arrays of shape (n_samples,) or (n_samples, n_runs)."""
     e, u = np.asarray(e, float), np.asarray(u, float)

@@ -8,6 +8,7 @@ relative to the plant's operating point (the paper's variables): ``theta`` is x1
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -26,9 +27,14 @@ PERTURBATIONS: dict[str, float] = {
 }
 
 
-@dataclass
+@dataclass(slots=True)
 class Sample:
-    """What the controller and the logger see at one sample time t_k."""
+    """What the controller and the logger see at one sample time t_k.
+
+    ``mach`` and ``altitude_m`` are None for plants that hold them constant (the reduced
+    model). ``status`` is set by a plant that cannot go on (e.g. JSBSim stopped); the loop
+    then ends the run with that status. ``extras`` must have the same keys at every sample.
+    """
 
     t: float
     theta: Any  # x1, pitch angle relative to the operating point (deg)
@@ -36,6 +42,44 @@ class Sample:
     alpha: Any  # angle of attack, absolute (deg)
     u_applied: Any  # elevator deviation that drove the plant over [t_{k-1}, t_k] (deg)
     extras: dict[str, Any] = field(default_factory=dict)  # plant-specific channels
+    mach: Any = None
+    altitude_m: Any = None
+    status: str | None = None
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Sane flight envelope: a run that leaves it (or turns non-finite) has diverged.
+
+    θ and q are relative to the operating point, α is absolute. Mach and altitude are checked
+    only for plants that report them (JSBSim).
+    """
+
+    max_abs_theta_deg: float = 60.0
+    max_abs_q_deg_s: float = 1000.0
+    max_abs_alpha_deg: float = 30.0
+    mach_range: tuple[float, float] = (0.5, 10.0)
+    altitude_range_m: tuple[float, float] = (0.0, 40_000.0)
+
+    def violation(self, s: Sample) -> str | None:
+        """Why the single-run sample ``s`` is outside the envelope, or None if it is inside."""
+        checks = [("theta", s.theta, -self.max_abs_theta_deg, self.max_abs_theta_deg, "deg"),
+                  ("q", s.q, -self.max_abs_q_deg_s, self.max_abs_q_deg_s, "deg/s"),
+                  ("alpha", s.alpha, -self.max_abs_alpha_deg, self.max_abs_alpha_deg, "deg")]
+        if s.mach is not None:
+            checks.append(("Mach", s.mach, *self.mach_range, ""))
+        if s.altitude_m is not None:
+            checks.append(("altitude", s.altitude_m, *self.altitude_range_m, "m"))
+        for name, value, lo, hi, unit in checks:
+            v = float(value)
+            if not math.isfinite(v):
+                return f"non-finite {name}"
+            if not lo < v < hi:
+                return f"{name} = {v:.4g} {unit} outside ({lo:g}, {hi:g})".replace("  ", " ")
+        return None
+
+
+DEFAULT_ENVELOPE = Envelope()
 
 
 @runtime_checkable

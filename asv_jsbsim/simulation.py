@@ -16,8 +16,8 @@ from typing import Protocol
 import numpy as np
 
 from .controllers import LADRC, LADRCPPC
-from .metrics import MetricAccumulator, Metrics
-from .plant import Plant
+from .metrics import MetricAccumulator, Metrics, ScalarMetricAccumulator
+from .plant import DEFAULT_ENVELOPE, Envelope, Plant
 
 
 @dataclass(frozen=True)
@@ -27,14 +27,6 @@ class Event:
     t_s: float
     name: str
     value: float
-
-
-@dataclass(frozen=True)
-class Envelope:
-    """A run whose |x1| or |x2| leaves these bounds (or turns non-finite) has diverged."""
-
-    max_abs_theta_deg: float = 60.0
-    max_abs_q_deg_s: float = 1000.0
 
 
 class Observer(Protocol):
@@ -87,7 +79,7 @@ def simulate(
     *,
     events: Sequence[Event] = (),
     record: bool = True,
-    envelope: Envelope = Envelope(),
+    envelope: Envelope = DEFAULT_ENVELOPE,
     observers: Sequence[Observer] = (),
     chunk: int = 250,
     progress: Callable[[int, int], None] | None = None,
@@ -95,7 +87,9 @@ def simulate(
     """Run ``controller`` on ``plant`` for ``duration_s`` with the command profile ``command``.
 
     ``command`` is a profile from :mod:`asv_jsbsim.commands` or an array of shape (n,) or
-    (n, n_runs) of command samples. Returns a :class:`RunResult`.
+    (n, n_runs) of command samples. Returns a :class:`RunResult`. A run that leaves
+    ``envelope`` (or whose plant sets ``Sample.status``) stops there with that status; a
+    batch keeps the other runs going and flags the diverged ones.
     """
     h, n_runs = plant.h, plant.n_runs
     n = round(duration_s / h)
@@ -104,62 +98,174 @@ def simulate(
     t = np.arange(n) * h
     r_all = np.asarray(command.sample(t) if hasattr(command, "sample") else command, float)
     r_all = np.broadcast_to(r_all.reshape(n, -1), (n, n_runs))
-    scalar = n_runs == 1
     pending = sorted(events, key=lambda e: e.t_s)
-
+    if hasattr(plant, "record_extras"):
+        plant.record_extras = bool(record or observers)
     s = plant.reset()
+    result = RunResult(controller.name, plant.describe().get("plant", "?"), h, t, {},
+                       None, {"plant": plant.describe(), "controller": controller.describe()})
+    loop = _single_run if n_runs == 1 and isinstance(s.theta, float) else _batch
+    with np.errstate(all="ignore"):
+        status, acc = loop(plant, controller, s, r_all, pending, result, record, envelope,
+                           observers, chunk, progress)
+    done = result.n_done
+    if observers and done % chunk:
+        for o in observers:
+            o.on_chunk(result, done - done % chunk, done)
+    result.metrics = acc.result(getattr(controller, "clamp_count", None))
+    result.status = status
+    return result
+
+
+def _due_events(plant, pending, ev: int, tk: float) -> int:
+    while ev < len(pending) and pending[ev].t_s <= tk + 1e-9:
+        plant.set_perturbation(pending[ev].name, pending[ev].value)
+        ev += 1
+    return ev
+
+
+def _single_run(plant, controller, s, r_all, pending, result, record, envelope, observers,
+                chunk, progress) -> tuple[list[str], ScalarMetricAccumulator]:
+    """One run on a plant that returns Python floats (JSBSim): no NumPy in the per-sample path.
+
+    Same arithmetic, in the same order, as :func:`_batch` (tested bit-identical); channels are
+    buffered as rows and written to the result arrays chunk by chunk.
+    """
+    h, n = result.h, len(result.t)
+    r_list = r_all[:, 0].tolist()
+    t_list = result.t.tolist()
+    measured = "theta_measured" in s.extras
+    controller.reset(float(s.extras["theta_measured"]) if measured else s.theta, r_list[0], 0.0)
+    funnel = isinstance(controller, LADRCPPC)
+    acc = ScalarMetricAccumulator(h, funnel=funnel)
+    add, update, step = acc.add, controller.update, plant.step
+    th_max, q_max, al_max = (envelope.max_abs_theta_deg, envelope.max_abs_q_deg_s,
+                             envelope.max_abs_alpha_deg)
+    m_lo, m_hi = envelope.mach_range
+    h_lo, h_hi = envelope.altitude_range_m
+    rows: list[tuple] = []
+    names: list[str] = []
+    status = "ok"
+    ev, n_ev = 0, len(pending)
+    flush_at = chunk if (record or observers) else n + 1
+    for k in range(n):
+        tk = t_list[k]
+        if ev < n_ev:
+            ev = _due_events(plant, pending, ev, tk)
+        r = r_list[k]
+        theta = s.theta
+        u = update(tk, float(s.extras["theta_measured"]) if measured else theta, r, s.u_applied)
+        e = r - theta
+        bad = not (-th_max < theta < th_max and -q_max < s.q < q_max
+                   and -al_max < s.alpha < al_max)
+        if not bad and s.mach is not None:
+            bad = not (m_lo < s.mach < m_hi and h_lo < s.altitude_m < h_hi)
+        if bad or s.status is not None:
+            # recorded for diagnosis, but kept out of the metrics (which stay finite)
+            status = f"diverged at t={tk:.3f} s: {s.status or envelope.violation(s)}"
+        else:
+            add(e, u, controller.rho if funnel else None)
+        if record:
+            tel = controller.telemetry()
+            if k == 0:
+                names = [*BASE_CHANNELS, *tel, *s.extras]
+                for name in names:
+                    result.channels[name] = np.zeros((n, 1))
+            row = (r, theta, e, s.q, s.alpha, u, s.u_applied, *tel.values(), *s.extras.values())
+            if len(row) != len(names):
+                raise ValueError("the plant's extras changed keys during the run")
+            rows.append(row)
+        if k + 1 == flush_at or status != "ok":
+            _flush(result, rows, names, k + 1, observers, chunk)
+            flush_at += chunk
+        if progress is not None and k % 1000 == 0:
+            progress(k, n)
+        if status != "ok":
+            return [status], acc
+        s = step(u)
+    _flush(result, rows, names, n, None, chunk)
+    return [status], acc
+
+
+def _flush(result: RunResult, rows: list, names: list[str], k1: int, observers, chunk) -> None:
+    """Write buffered rows (samples result.n_done … k1−1) into the channels; notify observers."""
+    k0 = result.n_done
+    if rows:
+        block = np.array(rows, dtype=float)
+        for j, name in enumerate(names):
+            result.channels[name][k0:k1, 0] = block[:, j]
+        rows.clear()
+    result.n_done = k1
+    if observers and k1 % chunk == 0:
+        for o in observers:
+            o.on_chunk(result, k1 - chunk, k1)
+
+
+def _batch(plant, controller, s, r_all, pending, result, record, envelope, observers, chunk,
+           progress) -> tuple[list[str], MetricAccumulator]:
+    """Any plant, n_runs ≥ 1 (the vectorised reduced model): NumPy arrays throughout."""
+    h, n, n_runs = result.h, len(result.t), plant.n_runs
+    scalar = n_runs == 1
+    t = result.t
     r0 = float(r_all[0, 0]) if scalar else r_all[0]
     y0 = s.extras.get("theta_measured", s.theta)
     y0 = float(np.asarray(y0).reshape(-1)[0]) if scalar else y0
     controller.reset(y0, r0, 0.0)
-    funnel = isinstance(controller, LADRCPPC)
-    acc = MetricAccumulator(n_runs, h, funnel=funnel)
-    result = RunResult(controller.name, plant.describe().get("plant", "?"), h, t, {},
-                       None, {"plant": plant.describe(), "controller": controller.describe()})
+    acc = MetricAccumulator(n_runs, h, funnel=isinstance(controller, LADRCPPC))
     rec = result.channels
     diverged_at = np.full(n_runs, np.nan)
+    reason = [""] * n_runs
     ev = 0
-    with np.errstate(all="ignore"):
-        for k in range(n):
-            tk = t[k]
-            while ev < len(pending) and pending[ev].t_s <= tk + 1e-9:
-                plant.set_perturbation(pending[ev].name, pending[ev].value)
-                ev += 1
-            r = r_all[k, 0] if scalar else r_all[k]
-            y = s.extras.get("theta_measured", s.theta)
-            y = float(np.asarray(y).reshape(-1)[0]) if scalar else y
-            ua = float(np.asarray(s.u_applied).reshape(-1)[0]) if scalar else s.u_applied
-            u = controller.update(float(tk), y, r, ua)
-            tel = controller.telemetry()
-            e = r_all[k] - s.theta
-            acc.add(e, u, tel.get("rho"))
-            bad = ~((np.abs(s.theta) < envelope.max_abs_theta_deg)
-                    & (np.abs(s.q) < envelope.max_abs_q_deg_s))
-            if "diverged" in s.extras:
-                bad = np.ones(n_runs, dtype=bool)
-            if np.any(bad):
-                diverged_at = np.where(bad & np.isnan(diverged_at), tk, diverged_at)
-            if record:
-                row = {"command": r_all[k], "theta": s.theta, "error": e, "q": s.q,
-                       "alpha": s.alpha, "u_cmd": u, "u_applied": s.u_applied, **tel,
-                       **{k_: v for k_, v in s.extras.items() if k_ != "diverged"}}
-                if k == 0:
-                    for name in row:
-                        rec[name] = np.zeros((n, n_runs))
-                for name, value in row.items():
-                    rec[name][k] = value
-            result.n_done = k + 1
-            if observers and (k + 1) % chunk == 0:
-                for o in observers:
-                    o.on_chunk(result, k + 1 - chunk, k + 1)
-            if progress is not None and k % 1000 == 0:
-                progress(k, n)
-            if scalar and np.any(bad):
-                break
-            s = plant.step(u)
-    if observers and result.n_done % chunk:
-        for o in observers:
-            o.on_chunk(result, result.n_done - result.n_done % chunk, result.n_done)
-    result.metrics = acc.result(getattr(controller, "clamp_count", None))
-    result.status = ["ok" if np.isnan(d) else f"diverged at t={d:.3f} s" for d in diverged_at]
-    return result
+    for k in range(n):
+        tk = t[k]
+        ev = _due_events(plant, pending, ev, tk)
+        r = r_all[k, 0] if scalar else r_all[k]
+        y = s.extras.get("theta_measured", s.theta)
+        y = float(np.asarray(y).reshape(-1)[0]) if scalar else y
+        ua = float(np.asarray(s.u_applied).reshape(-1)[0]) if scalar else s.u_applied
+        u = controller.update(float(tk), y, r, ua)
+        tel = controller.telemetry()
+        e = r_all[k] - s.theta
+        acc.add(e, u, tel.get("rho"))
+        bad = ~((np.abs(s.theta) < envelope.max_abs_theta_deg)
+                & (np.abs(s.q) < envelope.max_abs_q_deg_s)
+                & (np.abs(s.alpha) < envelope.max_abs_alpha_deg))
+        if s.mach is not None:
+            (m_lo, m_hi), (h_lo, h_hi) = envelope.mach_range, envelope.altitude_range_m
+            bad |= ~((m_lo < s.mach) & (s.mach < m_hi) & (h_lo < s.altitude_m)
+                     & (s.altitude_m < h_hi))
+        if s.status is not None:
+            bad = np.ones(n_runs, dtype=bool)
+        if np.any(bad):
+            new = bad & np.isnan(diverged_at)
+            for i in np.flatnonzero(new):
+                reason[i] = s.status or _violation(envelope, s, i)
+            diverged_at = np.where(new, tk, diverged_at)
+        if record:
+            row = {"command": r_all[k], "theta": s.theta, "error": e, "q": s.q,
+                   "alpha": s.alpha, "u_cmd": u, "u_applied": s.u_applied, **tel, **s.extras}
+            if k == 0:
+                for name in row:
+                    rec[name] = np.zeros((n, n_runs))
+            for name, value in row.items():
+                rec[name][k] = value
+        result.n_done = k + 1
+        if observers and (k + 1) % chunk == 0:
+            for o in observers:
+                o.on_chunk(result, k + 1 - chunk, k + 1)
+        if progress is not None and k % 1000 == 0:
+            progress(k, n)
+        if scalar and np.any(bad):
+            break
+        s = plant.step(u)
+    return ["ok" if np.isnan(d) else f"diverged at t={d:.3f} s: {why}"
+            for d, why in zip(diverged_at, reason, strict=True)], acc
+
+
+def _violation(envelope: Envelope, s, i: int) -> str:
+    """The envelope violation of run i of a batch sample."""
+    def pick(x):
+        return None if x is None else np.asarray(x).reshape(-1)[i if np.size(x) > 1 else 0]
+    one = type(s)(s.t, pick(s.theta), pick(s.q), pick(s.alpha), None, {}, pick(s.mach),
+                  pick(s.altitude_m))
+    return envelope.violation(one) or "outside the envelope"

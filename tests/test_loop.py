@@ -1,0 +1,204 @@
+"""The closed loop (simulation.py): the float fast path equals the array path bit for bit, and
+a run that leaves the flight envelope stops with a status naming why, keeping its data."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from asv_jsbsim.commands import Step
+from asv_jsbsim.controllers import LADRC, LADRCPPC
+from asv_jsbsim.jsbsim_plant import JSBSimPlant
+from asv_jsbsim.plant import Envelope, Sample
+from asv_jsbsim.reduced_model import ReducedPitchModel
+from asv_jsbsim.sensor import SensedPlant
+from asv_jsbsim.simulation import Event, simulate
+
+CONTROLLERS = {"ladrc": LADRC, "ppc": LADRCPPC}
+
+
+class AsArrays:
+    """A float plant seen as a batch of one (arrays of shape (1,)): forces the array loop."""
+
+    def __init__(self, plant) -> None:
+        self.plant, self.h, self.n_runs, self.b0 = plant, plant.h, 1, plant.b0
+
+    @staticmethod
+    def _wrap(s: Sample) -> Sample:
+        def a(x):
+            return None if x is None else np.array([x], dtype=float)
+        return Sample(s.t, a(s.theta), a(s.q), a(s.alpha), a(s.u_applied),
+                      {k: a(v) for k, v in s.extras.items()}, a(s.mach), a(s.altitude_m),
+                      s.status)
+
+    def reset(self) -> Sample:
+        return self._wrap(self.plant.reset())
+
+    def step(self, u) -> Sample:
+        return self._wrap(self.plant.step(float(np.asarray(u).reshape(-1)[0])))
+
+    def set_perturbation(self, name, value) -> None:
+        self.plant.set_perturbation(name, value)
+
+    def describe(self) -> dict:
+        return self.plant.describe()
+
+
+def assert_same_run(fast, slow) -> None:
+    assert fast.n_done == slow.n_done and fast.status == slow.status
+    assert set(fast.channels) == set(slow.channels)
+    for name, arr in slow.channels.items():
+        assert np.array_equal(fast.channels[name], arr), name
+    for f in dataclasses.fields(fast.metrics):
+        a, b = getattr(fast.metrics, f.name), getattr(slow.metrics, f.name)
+        assert np.array_equal(a, b, equal_nan=True) if a is not None else b is None, f.name
+    assert fast.metrics.to_dict() == slow.metrics.to_dict()
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_float_fast_path_equals_array_path_on_jsbsim(name):
+    """Same arithmetic in the same order: JSBSim runs through either loop give equal bits,
+    including a mid-run event, the metrics and the funnel statistics."""
+    plant = JSBSimPlant()
+    events = [Event(0.3, "qdot_disturbance_deg_s2", 20.0)]
+    runs = []
+    for p in (plant, AsArrays(plant)):
+        runs.append(simulate(p, CONTROLLERS[name](plant.b0), Step(amplitude_deg=1.0), 0.6,
+                             events=events))
+    fast, slow = runs
+    assert fast.channels["theta"].shape == (600, 1)
+    assert_same_run(fast, slow)
+    # the fast path really ran the loop: the event moved the estimate of f
+    z3 = fast.channel("z3")
+    assert abs(z3[-1] - z3[290]) > 10.0
+
+
+@pytest.mark.jsbsim
+def test_fast_path_without_recording_gives_the_same_metrics():
+    plant = JSBSimPlant()
+    a = simulate(plant, LADRCPPC(plant.b0), Step(amplitude_deg=1.0), 0.5, record=True)
+    b = simulate(plant, LADRCPPC(plant.b0), Step(amplitude_deg=1.0), 0.5, record=False)
+    assert b.channels == {} and b.n_done == a.n_done == 500
+    assert a.metrics.to_dict() == b.metrics.to_dict()
+
+
+@pytest.mark.jsbsim
+def test_fast_path_through_a_sensor_reads_the_measured_angle():
+    plant = SensedPlant(JSBSimPlant(), bias_deg=0.2)
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=0.0), 2.0)
+    # the controller drives the *measured* angle to the command: true θ settles near −bias
+    assert res.channel("theta_measured")[-1] == pytest.approx(0.0, abs=0.02)
+    assert res.channel("theta")[-1] == pytest.approx(-0.2, abs=0.02)
+
+
+class Observer:
+    def __init__(self) -> None:
+        self.spans: list[tuple[int, int]] = []
+
+    def on_chunk(self, result, k0, k1) -> None:
+        assert np.all(np.isfinite(result.channels["theta"][k0:k1, 0]))
+        self.spans.append((k0, k1))
+
+
+@pytest.mark.jsbsim
+def test_observers_see_every_sample_once_in_order():
+    plant = JSBSimPlant()
+    obs = Observer()
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 0.61, observers=[obs],
+                   chunk=100)
+    assert obs.spans[0] == (0, 100) and obs.spans[-1] == (600, 610)
+    assert all(a[1] == b[0] for a, b in zip(obs.spans, obs.spans[1:], strict=False))
+    assert res.n_done == 610
+
+
+# --- the envelope ---------------------------------------------------------------------------
+
+@pytest.mark.jsbsim
+def test_jsbsim_run_leaving_the_alpha_limit_stops_with_its_reason_and_data():
+    plant = JSBSimPlant()
+    alpha_trim = plant.trim_point.alpha_deg
+    limit = alpha_trim + 0.5  # a 1° nose-up step raises α by about 1° within ~0.3 s
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 3.0,
+                   envelope=Envelope(max_abs_alpha_deg=limit))
+    [status] = res.status
+    assert status.startswith("diverged at t=") and "alpha" in status and "outside" in status
+    assert not res.ok
+    t_stop = float(status.split("t=")[1].split(" s")[0])
+    assert 0.05 < t_stop < 1.0
+    assert res.n_done == round(t_stop / plant.h) + 1  # data up to and including that sample
+    alpha = res.channel("alpha")
+    assert np.all(np.isfinite(alpha)) and alpha[-1] >= limit > alpha[-2]
+    assert math.isfinite(res.metrics.to_dict()["av_deg"])
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_mach_outside_the_envelope_is_reported_at_once():
+    plant = JSBSimPlant()
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 1.0,
+                   envelope=Envelope(mach_range=(0.5, 3.0)))
+    [status] = res.status
+    assert status.startswith("diverged at t=0.000 s: Mach = 3.3")  # M ≈ 3.39 at 12 km
+    assert res.n_done == 1
+
+
+@pytest.mark.jsbsim
+def test_jsbsim_altitude_floor_is_checked():
+    plant = JSBSimPlant()
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 1.0,
+                   envelope=Envelope(altitude_range_m=(12_500.0, 40_000.0)))
+    assert "altitude = 1.2e+04 m outside (12500, 40000)" in res.status[0]
+
+
+class StoppingPlant:
+    """A float plant whose simulator gives up after a few samples (like fdm.run() → False)."""
+
+    h, n_runs, b0 = 1e-3, 1, -50.0
+
+    def reset(self) -> Sample:
+        self.k = 0
+        return Sample(0.0, 0.0, 0.0, 1.0, 0.0)
+
+    def step(self, u) -> Sample:
+        self.k += 1
+        return Sample(self.k * self.h, 0.01 * self.k, 0.0, 1.0, float(u),
+                      status="JSBSim stopped the run" if self.k == 5 else None)
+
+    def set_perturbation(self, name, value) -> None: ...
+
+    def describe(self) -> dict:
+        return {"plant": "stopping"}
+
+
+def test_a_plant_that_stops_ends_the_run_with_its_status():
+    res = simulate(StoppingPlant(), LADRC(-50.0), Step(amplitude_deg=1.0), 1.0)
+    assert res.status == ["diverged at t=0.005 s: JSBSim stopped the run"]
+    assert res.n_done == 6 and res.channel("theta")[-1] == pytest.approx(0.05)
+
+
+class NaNPlant(StoppingPlant):
+    def step(self, u) -> Sample:
+        self.k += 1
+        return Sample(self.k * self.h, math.nan if self.k >= 3 else 0.0, 0.0, 1.0, float(u))
+
+
+def test_a_non_finite_state_is_named_and_no_nan_reaches_the_metrics():
+    res = simulate(NaNPlant(), LADRC(-50.0), Step(amplitude_deg=1.0), 1.0)
+    assert res.status == ["diverged at t=0.003 s: non-finite theta"]
+    # the last sample (the NaN) is recorded for diagnosis; the metrics stay finite
+    assert math.isnan(res.channel("theta")[-1]) and res.n_done == 4
+    d = res.metrics.to_dict()
+    assert all(v is None or isinstance(v, bool) or math.isfinite(v) for v in d.values()) or \
+        pytest.fail(f"NaN metric: {d}")
+
+
+def test_batch_flags_only_the_runs_that_left_and_says_why(stub_vehicle, case1_condition):
+    """Run 1 gets a disturbance that drives it out; runs 0 and 2 stay in."""
+    plant = ReducedPitchModel(stub_vehicle, case1_condition, n_runs=3,
+                              perturbations={"qdot_disturbance_deg_s2": [0.0, 5e4, 0.0]})
+    res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 1.0, record=False)
+    assert res.status[0] == res.status[2] == "ok"
+    assert res.status[1].startswith("diverged at t=") and "outside" in res.status[1]

@@ -72,9 +72,9 @@ def test_float_fast_path_equals_array_path_on_jsbsim(name):
     fast, slow = runs
     assert fast.channels["theta"].shape == (600, 1)
     assert_same_run(fast, slow)
-    # the fast path really ran the loop: the event moved the estimate of f
-    z3 = fast.channel("z3")
-    assert abs(z3[-1] - z3[290]) > 10.0
+    # the fast path applied the event: the true f jumps by the 20 deg/s² disturbance
+    f = fast.channel("f_true")
+    assert f[302] - f[299] == pytest.approx(20.0, abs=1.0)
 
 
 @pytest.mark.jsbsim

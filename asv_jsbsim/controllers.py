@@ -17,6 +17,7 @@ Gains follow the bandwidth parametrisation: kd = 2ωc and kp from ``kp_rule``:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -96,7 +97,12 @@ class LADRCPPC(LADRC):
     counted in ``clamp_count``. ``restart_on_step``: when the command jumps by more than
     ``step_threshold`` (deg) the funnel restarts at the jump (the paper's funnel is defined for
     one constant command from t = 0). ``widen_rho0``: instead of rejecting an initial error
-    outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``.
+    outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``. ``yield_on_saturation``:
+    while the fin lags the last command by more than ``saturation_tol_deg`` (position or rate
+    limit; a 150 rad/s lag alone stays below 0.1° up to 15 deg/s) and |λ| > ``yield_lambda``,
+    the funnel restarts at the current error (``_maybe_yield``); samples counted in
+    ``yield_count``. Not in the paper: without it a saturated fin meets an unbounded barrier
+    gain.
     """
 
     rho0: float = 1.5
@@ -107,6 +113,9 @@ class LADRCPPC(LADRC):
     restart_on_step: bool = True
     step_threshold: float = 1e-9
     widen_rho0: bool = False
+    yield_on_saturation: bool = True
+    yield_lambda: float = 0.9
+    saturation_tol_deg: float = 0.1
     name: str = "ladrc_ppc"
     rho0_used: object = field(default=None, init=False)
 
@@ -116,6 +125,10 @@ class LADRCPPC(LADRC):
             raise ValueError("the funnel needs rho0 > rho_inf > 0 and kappa > 0 (eq. 14)")
         if not 0 < self.clamp_margin < 1:
             raise ValueError("clamp_margin must be in (0, 1)")
+        if not 0 < self.yield_lambda < 1 - self.clamp_margin:
+            raise ValueError("yield_lambda must be in (0, 1 - clamp_margin)")
+        if not self.saturation_tol_deg > 0:
+            raise ValueError("saturation_tol_deg must be > 0")
         if self.kp_rule == "printed":
             self.kp = self.rho_inf * self.omega_c**2
         elif self.kp_rule != "wc2":
@@ -128,6 +141,8 @@ class LADRCPPC(LADRC):
         self._t_funnel = t0 + 0.0 * e0
         self._r_prev = r0
         self.clamp_count = np.zeros(np.shape(e0), dtype=int) if np.ndim(e0) else 0
+        self.yield_count = 0 * self.clamp_count
+        self._u_prev = 0.0 * e0
         self.rho = self._rho0
         self.lam = (r0 - y0) / self._rho0
 
@@ -151,11 +166,39 @@ class LADRCPPC(LADRC):
         self._r_prev = r
         rho = ppf(t - self._t_funnel, self._rho0, self.rho_inf, self.kappa)
         lam_raw = (r - z1) / rho
+        if self.yield_on_saturation:
+            rho, lam_raw = self._maybe_yield(t, r, z1, rho, lam_raw, u_applied)
         lam, clamped = clamp_normalised_error(lam_raw, self.clamp_margin)
         self.clamp_count = self.clamp_count + clamped
         self.rho, self.lam = rho, lam_raw
         eps = inverse_transform(lam)
-        return (self.kp * eps - self.kd * z2 - z3) / self.b0
+        u = (self.kp * eps - self.kd * z2 - z3) / self.b0
+        self._u_prev = u
+        return u
+
+    def _maybe_yield(self, t, r, z1, rho, lam, u_applied):
+        """Anti-windup of the funnel: while the fin does not deliver the last command (position
+        or rate limit) and |λ| > ``yield_lambda``, restart the funnel at ρ0' = |x1c − z1|/λ_y.
+
+        Without it, the barrier gain kp/(ρ(1 − λ²)) grows without bound at the edge the
+        saturated fin cannot hold, and with a rate-limited fin the loop falls into a bang-bang
+        limit cycle (measured on JSBSim). The funnel then decays again from ρ0' at κ.
+        """
+        saturated = abs(self._u_prev - u_applied) > self.saturation_tol_deg
+        if isinstance(lam, float):
+            if not (saturated and abs(lam) > self.yield_lambda):
+                return rho, lam
+            self.yield_count += 1
+            self._t_funnel, self._rho0 = t, abs(r - z1) / self.yield_lambda
+            return self._rho0, math.copysign(self.yield_lambda, lam)
+        mask = saturated & (np.abs(lam) > self.yield_lambda)
+        if not np.any(mask):
+            return rho, lam
+        self.yield_count = self.yield_count + mask
+        self._t_funnel = np.where(mask, t, self._t_funnel)
+        self._rho0 = np.where(mask, np.abs(r - z1) / self.yield_lambda, self._rho0)
+        return (np.where(mask, self._rho0, rho),
+                np.where(mask, np.copysign(self.yield_lambda, lam), lam))
 
     def _maybe_restart(self, t, r, z1) -> None:
         jump = abs(r - self._r_prev)
@@ -180,4 +223,6 @@ class LADRCPPC(LADRC):
     def describe(self) -> dict:
         return {**super().describe(), "rho0": self.rho0, "rho_inf": self.rho_inf,
                 "kappa": self.kappa, "kp_rule": self.kp_rule, "clamp_margin": self.clamp_margin,
-                "restart_on_step": self.restart_on_step}
+                "restart_on_step": self.restart_on_step, "widen_rho0": self.widen_rho0,
+                "yield_on_saturation": self.yield_on_saturation,
+                "yield_lambda": self.yield_lambda, "saturation_tol_deg": self.saturation_tol_deg}

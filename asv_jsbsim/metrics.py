@@ -42,6 +42,7 @@ class Metrics:
     clamp_samples: object = None
     h: float = 1e-3
     ct_loose_s: object = None
+    yield_samples: object = None
 
     @property
     def acc_rad2_s(self):
@@ -58,7 +59,8 @@ class Metrics:
             av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
             max_e_over_rho=pick(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
-            clamp_samples=pick(self.clamp_samples, int), h=self.h)
+            clamp_samples=pick(self.clamp_samples, int),
+            yield_samples=pick(self.yield_samples, int), h=self.h)
 
     def to_dict(self) -> dict:
         """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged."""
@@ -70,7 +72,8 @@ class Metrics:
             d |= {"max_e_over_rho": m.max_e_over_rho,
                   "funnel_violation_samples": m.funnel_violation_samples,
                   "funnel_violation_time_s": m.funnel_violation_samples * m.h,
-                  "lambda_clamp_samples": m.clamp_samples}
+                  "lambda_clamp_samples": m.clamp_samples,
+                  "funnel_yield_samples": m.yield_samples}
         return d
 
 
@@ -110,7 +113,8 @@ class MetricAccumulator:
             ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
         return run_len
 
-    def result(self, clamp_samples=None) -> Metrics:
+    def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
+        """The indexes so far; the funnel counters come from the controller (λ clamps, yields)."""
         n = max(self.n, 1)
         av = self.sum_abs / n
         sd = np.sqrt(np.maximum(self.sum_sq / n - av * av, 0.0))
@@ -118,7 +122,9 @@ class MetricAccumulator:
         if self.funnel:
             kw = {"max_e_over_rho": self.max_ratio, "funnel_violation_samples": self.violations,
                   "clamp_samples": np.zeros_like(self.violations) if clamp_samples is None
-                  else np.asarray(clamp_samples)}
+                  else np.asarray(clamp_samples),
+                  "yield_samples": np.zeros_like(self.violations) if yield_samples is None
+                  else np.asarray(yield_samples)}
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
                        h=self.h, ct_loose_s=self.ct_loose.copy(), **kw)
 
@@ -161,13 +167,13 @@ class ScalarMetricAccumulator(MetricAccumulator):
                 self._violations += 1
         self.n += 1
 
-    def result(self, clamp_samples=None) -> Metrics:
+    def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
         one = np.ones(1)
         self.sum_abs, self.sum_sq, self.sum_u2 = self._abs * one, self._sq * one, self._u2 * one
         self.ct, self.ct_loose = self._ct * one, self._ct_loose * one
         self.max_ratio = self._max_ratio * one
         self.violations = np.full(1, self._violations)
-        return super().result(clamp_samples)
+        return super().result(clamp_samples, yield_samples)
 
 
 def metrics_from_trace(e, u, h: float, rho=None) -> Metrics:

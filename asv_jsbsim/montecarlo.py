@@ -212,7 +212,7 @@ def simulate_runs(sc: Scenario, plant: str, controller: str, specs: Sequence[Run
     A single reduced run is flown as a batch of two copies (unless ``record``), so every
     reduced run goes through the same vectorised code path whatever the chunking.
     """
-    from .runner import build_controller, build_plant, scenario_events
+    from .runner import build_controller, build_plant, scenario_envelope, scenario_events
     from .simulation import simulate
 
     specs = list(specs)
@@ -236,7 +236,8 @@ def simulate_runs(sc: Scenario, plant: str, controller: str, specs: Sequence[Run
     if any("command_scale" in s.params for s in specs):
         command = _ScaledCommand(sc.command, np.array(
             [s.params.get("command_scale", 1.0) for s in specs]))
-    return simulate(p, ctrl, command, sc.duration_s, events=scenario_events(sc), record=record)
+    return simulate(p, ctrl, command, sc.duration_s, events=scenario_events(sc),
+                    envelope=scenario_envelope(sc), record=record)
 
 
 def _finite(x: Any) -> Any:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .actuator import IDEAL, Actuator
 from .controllers import LADRC, LADRCPPC
-from .plant import Plant
+from .plant import Envelope, Plant
 from .reduced_model import FlightCondition, ReducedPitchModel, trim_elevator
 from .scenario import ControllerConfig, Scenario, load_scenario
 from .sensor import SensedPlant
@@ -106,11 +106,17 @@ def build_controller(name: str, cfg: ControllerConfig, b0: float, h: float) -> L
         return LADRC(**common)
     return LADRCPPC(**common, rho0=cfg.rho0, rho_inf=cfg.rho_inf, kappa=cfg.kappa,
                     kp_rule=cfg.kp_rule, clamp_margin=cfg.clamp_margin,
-                    restart_on_step=cfg.restart_on_step, widen_rho0=cfg.widen_rho0)
+                    restart_on_step=cfg.restart_on_step, widen_rho0=cfg.widen_rho0,
+                    yield_on_saturation=cfg.yield_on_saturation, yield_lambda=cfg.yield_lambda,
+                    saturation_tol_deg=cfg.saturation_tol_deg)
 
 
 def scenario_events(sc: Scenario) -> list[Event]:
     return [Event(e.t_s, e.set, e.value) for e in sc.events]
+
+
+def scenario_envelope(sc: Scenario) -> Envelope:
+    return Envelope(**sc.envelope.model_dump())
 
 
 @dataclass
@@ -156,6 +162,7 @@ def run_scenario(
         obs = observers(name) if observers else ()
         prog = (lambda k, n, _name=name: progress(_name, k, n)) if progress else None
         res = simulate(p, ctrl, sc.command, sc.duration_s, events=scenario_events(sc),
+                       envelope=scenario_envelope(sc),
                        observers=obs, progress=prog, record=record)
         res.params["scenario"] = sc.model_dump(mode="json")
         out[name] = res

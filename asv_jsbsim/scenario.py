@@ -97,11 +97,34 @@ class ControllerConfig(_Model):
     clamp_margin: Annotated[float, Field(gt=0, lt=0.5)] = 1e-6
     restart_on_step: bool = True
     widen_rho0: bool = False
+    yield_on_saturation: bool = True
+    yield_lambda: Annotated[float, Field(gt=0, lt=0.999)] = 0.9
+    saturation_tol_deg: Positive = 0.1
 
     @model_validator(mode="after")
     def _funnel(self):
         if self.kind == "ladrc_ppc" and not self.rho0 > self.rho_inf:
             raise ValueError("the funnel needs rho0 > rho_inf (eq. 14)")
+        if self.yield_lambda >= 1.0 - self.clamp_margin:
+            raise ValueError("yield_lambda must be below 1 - clamp_margin")
+        return self
+
+
+class EnvelopeConfig(_Model):
+    """Sane flight envelope; a run that leaves it stops with status "diverged at t=…: why"."""
+
+    max_abs_theta_deg: Positive = 60.0
+    max_abs_q_deg_s: Positive = 1000.0
+    max_abs_alpha_deg: Positive = 30.0
+    mach_range: tuple[NonNeg, Positive] = (0.5, 10.0)
+    altitude_range_m: tuple[Finite, Finite] = (0.0, 40_000.0)
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for name in ("mach_range", "altitude_range_m"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ValueError(f"{name}: the lower bound must be below the upper")
         return self
 
 
@@ -160,6 +183,7 @@ class Scenario(_Model):
     perturbations: dict[PerturbationName, Finite] = {}  # type: ignore[valid-type]
     events: list[EventConfig] = []
     sensor: SensorConfig = SensorConfig()
+    envelope: EnvelopeConfig = EnvelopeConfig()
     controllers: dict[str, ControllerConfig] = Field(default_factory=_default_controllers)
     monte_carlo: MonteCarloConfig = MonteCarloConfig()
     outputs: OutputConfig = OutputConfig()

@@ -112,7 +112,8 @@ def simulate(
     if observers and done % chunk:
         for o in observers:
             o.on_chunk(result, done - done % chunk, done)
-    result.metrics = acc.result(getattr(controller, "clamp_count", None))
+    result.metrics = acc.result(getattr(controller, "clamp_count", None),
+                                getattr(controller, "yield_count", None))
     result.status = status
     return result
 

@@ -256,8 +256,67 @@ def test_restart_on_step_per_run_and_rejects_big_jump(stub_vehicle, case1_condit
         simulate(plant, LADRCPPC(plant.b0), big, 1.0)
 
 
+def _yield_probe(**kw):
+    """A PPC whose LESO sits at z = (0, 0, 0) and a 1° command: λ = 1/ρ(t)."""
+    ctl = LADRCPPC(-50.0, rho0=1.5, **kw)
+    ctl.reset(0.0, 1.0, 0.0)
+    return ctl
+
+
+def test_funnel_yields_only_when_the_fin_does_not_deliver():
+    # fin delivers exactly what was commanded: no yield, the barrier acts (λ → clamp)
+    ctl = _yield_probe()
+    u = ctl.update(0.0, 0.0, 1.0, 0.0)
+    ctl.leso.reset(0.0)  # keep the estimate at rest so λ = 1/ρ(t) grows past 1
+    t = 0.2  # ρ(0.2) = 1.45·e^−1 + 0.05 = 0.583 → λ = 1.71
+    ctl.update(t, 0.0, 1.0, u)
+    assert ctl.yield_count == 0 and ctl.clamp_count == 1
+    # fin stuck at 0 while the command was u ≠ 0: the funnel restarts at |e|/0.9
+    ctl = _yield_probe()
+    u = ctl.update(0.0, 0.0, 1.0, 0.0)
+    assert abs(u) > ctl.saturation_tol_deg
+    ctl.leso.reset(0.0)
+    u2 = ctl.update(t, 0.0, 1.0, 0.0)
+    assert ctl.yield_count == 1 and ctl.clamp_count == 0
+    assert ctl.rho == pytest.approx(1.0 / 0.9, rel=1e-12) and ctl.lam == pytest.approx(0.9)
+    # the command is then the finite ε = atanh(0.9) law, not the clamp's atanh(1 − 1e-6)
+    assert u2 == pytest.approx(ctl.kp * math.atanh(0.9) / ctl.b0, rel=1e-9)
+    # and the funnel decays again from ρ0' = 1/0.9 at κ
+    ctl.update(t + 0.1, 0.0, 1.0, u2)  # fin now follows: no new yield
+    assert ctl.yield_count == 1
+    rho_expected = (1.0 / 0.9 - ctl.rho_inf) * math.exp(-ctl.kappa * 0.1) + ctl.rho_inf
+    assert ctl.rho == pytest.approx(rho_expected, rel=1e-12)
+
+
+def test_funnel_yield_can_be_switched_off():
+    ctl = _yield_probe(yield_on_saturation=False)
+    ctl.update(0.0, 0.0, 1.0, 0.0)
+    ctl.leso.reset(0.0)
+    ctl.update(0.2, 0.0, 1.0, 0.0)
+    assert ctl.yield_count == 0 and ctl.clamp_count == 1
+
+
+def test_funnel_yield_per_run_in_a_batch():
+    ctl = LADRCPPC(-50.0, rho0=1.5)
+    ctl.reset(np.zeros(2), np.ones(2), 0.0)
+    u = ctl.update(0.0, np.zeros(2), np.ones(2), np.zeros(2))
+    ctl.leso.reset(np.zeros(2))
+    ctl.update(0.2, np.zeros(2), np.ones(2), np.array([0.0, u[1]]))  # run 0 stuck, 1 follows
+    np.testing.assert_array_equal(ctl.yield_count, [1, 0])
+    np.testing.assert_array_equal(ctl.clamp_count, [0, 1])
+    assert ctl.rho[0] == pytest.approx(1.0 / 0.9) and ctl.rho[1] == pytest.approx(0.583, abs=1e-3)
+
+
+def test_case1_never_yields(case1):
+    """The yield is off the paper's path: Case 1 has no saturation, so Table 1 is unchanged."""
+    for key in ("wc2", "printed"):
+        res, ctl = case1[key]
+        assert ctl.yield_count == 0 and res.metrics.to_dict()["funnel_yield_samples"] == 0
+
+
 @pytest.mark.parametrize("kwargs", [{"rho0": 0.04}, {"rho_inf": 0.0}, {"kappa": 0.0},
-                                    {"kp_rule": "paper"}, {"clamp_margin": 0.0}])
+                                    {"kp_rule": "paper"}, {"clamp_margin": 0.0},
+                                    {"yield_lambda": 1.0}, {"saturation_tol_deg": 0.0}])
 def test_ppc_invalid_parameters(kwargs):
     with pytest.raises(ValueError):
         LADRCPPC(-53.0, **kwargs)

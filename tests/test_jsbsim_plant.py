@@ -16,9 +16,9 @@ from asv_jsbsim.scenario import load_scenario
 pytestmark = pytest.mark.jsbsim
 
 #: Scenarios where keeping e1 inside ±ρ(t) is physically impossible (README "Limits"): the gust
-#: jumps α by 0.57° when ρ ≈ ρ∞ = 0.05°; the saturated fin cannot deliver the funnel's demand
-#: (on JSBSim, whose fin also lags, LADRC-PPC then falls into a saturation limit cycle).
-NOT_POSSIBLE = {"gust", "actuator_saturation"}
+#: jumps α by 0.57° when ρ ≈ ρ∞ = 0.05°. (Under actuator_saturation the funnel yields while the
+#: fin is saturated, so e1 stays inside the funnel the controller enforces.)
+NOT_POSSIBLE = {"gust"}
 
 
 @pytest.fixture(scope="module")
@@ -90,9 +90,7 @@ def test_every_shipped_scenario_runs_on_both_plants(path):
             assert all(v is None or math.isfinite(v) for v in m.values()
                        if isinstance(v, float))
             ctrl = sc.controllers[name]
-            settles = sc.command.kind != "sine" and not (
-                sc.name == "actuator_saturation" and ctrl.kind == "ladrc_ppc")
-            if settles:
+            if sc.command.kind != "sine":
                 assert abs(r.channel("error")[-1]) < 0.05, (plant, name)  # settled by the end
             if ctrl.kind == "ladrc_ppc" and ctrl.kp_rule == "wc2" and sc.name not in NOT_POSSIBLE:
                 # the law keeps the *estimated* error x1c − z1 inside ρ; the true error may
@@ -107,3 +105,24 @@ def test_controller_fed_the_applied_elevator_in_saturation():
     assert np.max(np.abs(cmd - applied)) > 0.1  # the limit was hit
     # the loop recovers: the final error is small and the elevator is off the limit
     assert abs(r.channel("error")[-1]) < 0.05
+
+
+def test_ppc_funnel_yields_to_a_saturated_fin_instead_of_a_limit_cycle():
+    """Without the yield, the barrier gain at the funnel edge drives the rate-limited fin
+    bang-bang between its stops (measured: ACC ≈ 670 deg²·s, λ clamped 3500 samples, final
+    |e| ≈ 1.4°); with it the loop settles like LADRC (ACC ≈ 9, |e| < 1e-3° from t ≈ 2.1 s)."""
+    sc = load_scenario("scenarios/actuator_saturation.toml")
+    ppc_off = sc.controllers["ladrc_ppc"].model_copy(update={"yield_on_saturation": False})
+    off = sc.model_copy(update={"controllers": {"ladrc_ppc": ppc_off}})
+    on = run_scenario(sc, "jsbsim", ["ladrc_ppc"]).results["ladrc_ppc"]
+    cycling = run_scenario(off, "jsbsim", ["ladrc_ppc"]).results["ladrc_ppc"]
+    m_on, m_off = on.metrics.to_dict(), cycling.metrics.to_dict()
+    assert m_off["acc_deg2_s"] > 100 and m_off["lambda_clamp_samples"] > 1000
+    assert m_off["funnel_yield_samples"] == 0
+    late = on.t[: on.n_done] > 3.0
+    fin = on.channel("elevator_deg")
+    assert np.all(np.abs(fin[late]) < 1.5 - 0.05)  # off both stops: no limit cycle
+    assert np.max(np.abs(cycling.channel("error")[late])) > 0.5
+    assert m_on["acc_deg2_s"] < 20 and m_on["ct_1e-3_s"] is not None
+    assert m_on["funnel_yield_samples"] > 0 and m_on["lambda_clamp_samples"] == 0
+    assert m_on["max_e_over_rho"] < 1.0

@@ -202,3 +202,31 @@ def test_batch_flags_only_the_runs_that_left_and_says_why(stub_vehicle, case1_co
     res = simulate(plant, LADRC(plant.b0), Step(amplitude_deg=1.0), 1.0, record=False)
     assert res.status[0] == res.status[2] == "ok"
     assert res.status[1].startswith("diverged at t=") and "outside" in res.status[1]
+
+
+# --- the scenario's [envelope] table ----------------------------------------------------------
+
+def test_scenario_envelope_reaches_the_loop(tmp_path):
+    from asv_jsbsim.runner import run_scenario
+    from asv_jsbsim.scenario import load_scenario
+
+    f = tmp_path / "tight.toml"
+    f.write_text('name = "tight"\nduration_s = 1.0\n[envelope]\nmax_abs_theta_deg = 0.5\n'
+                 '[controllers.ladrc]\nkind = "ladrc"\n')
+    r = run_scenario(load_scenario(f), "reduced").results["ladrc"]
+    assert r.status[0].startswith("diverged at t=") and "theta = 0.5" in r.status[0]
+    assert np.max(np.abs(r.channel("theta")[:-1])) < 0.5 <= abs(r.channel("theta")[-1])
+
+
+@pytest.mark.parametrize(("table", "needle"), [
+    ("mach_range = [4.0, 2.0]", "mach_range: the lower bound must be below the upper"),
+    ("max_abs_alpha_deg = -1", "envelope.max_abs_alpha_deg"),
+    ("altitude_range_m = [0.0]", "envelope.altitude_range_m")])
+def test_scenario_envelope_rejects_bad_values(tmp_path, table, needle):
+    from asv_jsbsim.scenario import ScenarioError, load_scenario
+
+    f = tmp_path / "bad.toml"
+    f.write_text(f'name = "bad"\n[envelope]\n{table}\n')
+    with pytest.raises(ScenarioError, match="envelope") as err:
+        load_scenario(f)
+    assert needle in str(err.value)

@@ -56,5 +56,15 @@ class SensedPlant:
             "noise_std_deg": self.noise, "bias_deg": self.bias, "quantum_deg": self.quantum,
             "delay_samples": self.delay, "seed": self.seed}}
 
+    @property
+    def record_extras(self) -> bool:
+        """Forwarded to the wrapped plant (the loop switches extras off when not recording)."""
+        return getattr(self.plant, "record_extras", True)
+
+    @record_extras.setter
+    def record_extras(self, value: bool) -> None:
+        if hasattr(self.plant, "record_extras"):
+            self.plant.record_extras = value
+
     def __getattr__(self, name):  # trim point, vehicle, ... of the wrapped plant
         return getattr(self.plant, name)

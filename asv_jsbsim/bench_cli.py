@@ -1,0 +1,50 @@
+"""``asv-jsbsim bench``: loop overhead, reduced and JSBSim studies, telemetry and memory.
+
+    asv-jsbsim bench                    # full: about a minute on a 2-core machine
+    asv-jsbsim bench --quick            # small N and short runs (a smoke test, ~15 s)
+    asv-jsbsim bench --json out/bench.json --only loop --only telemetry
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction, telemetry_flags: Callable) -> None:
+    """Add the ``bench`` subcommand to the ``asv-jsbsim`` parser."""
+    from .bench import STUDIES
+
+    p = sub.add_parser("bench", help="benchmarks: loop vs bare JSBSim, reduced and JSBSim "
+                       "Monte Carlo, telemetry, memory; measurements beside the targets")
+    p.add_argument("--json", type=Path, default=None, metavar="PATH",
+                   help="also write the measurements as JSON (atomically; replaces PATH)")
+    p.add_argument("--quick", action="store_true",
+                   help="small N and short runs (well under a minute); not the target sizes")
+    p.add_argument("--only", action="append", choices=STUDIES, default=None, metavar="STUDY",
+                   help=f"run only this study (repeatable): {', '.join(STUDIES)}")
+    p.set_defaults(func=cmd_bench)
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import config, format_report, run_benchmarks
+    from .cli import UserError
+    from .files import write_json
+
+    if args.json is not None and args.json.is_dir():
+        raise UserError(f"--json {args.json}: is a folder; give a file path")
+    t0 = time.monotonic()
+
+    def progress(msg: str) -> None:
+        print(f"bench [{time.monotonic() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    report = run_benchmarks(config(quick=args.quick), only=args.only, progress=progress)
+    print(format_report(report))
+    if args.json is not None:
+        write_json(args.json, report)
+        print(f"wrote {args.json}")
+    failed = [n for n, s in report["studies"].items() if "error" in s]
+    return 1 if failed else 0

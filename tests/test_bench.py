@@ -1,0 +1,83 @@
+"""``asv-jsbsim bench``: the quick mode runs and writes valid JSON. No timing is asserted."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from asv_jsbsim.bench import STUDIES, TARGETS, clean
+from asv_jsbsim.cli import main
+
+HEADLINES = ("loop_rate_over_bare_rate", "reduced_mc_1000_wall_s",
+             "jsbsim_mc_efficiency_2_workers", "telemetry_overhead_ratio")
+
+
+def _finite_or_null(x) -> bool:
+    return x is None or (isinstance(x, int | float) and not isinstance(x, bool)
+                         and math.isfinite(x))
+
+
+def _leaves(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _leaves(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _leaves(v)
+    else:
+        yield obj
+
+
+def _strict_json(text: str):
+    def refuse(c):
+        raise ValueError(f"non-finite number {c} in the JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_clean_turns_non_finite_into_null():
+    np = pytest.importorskip("numpy")
+    assert clean({"a": float("nan"), "b": [np.float64(2.5), float("inf")], "c": (1, "x")}) == {
+        "a": None, "b": [2.5, None], "c": [1, "x"]}
+
+
+def test_json_path_that_is_a_folder_is_a_usage_error(tmp_path: Path, capsys):
+    assert main(["bench", "--quick", "--json", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+def test_unknown_study_is_rejected(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--only", "nonsense"])
+    assert exc.value.code == 2
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+def test_quick_bench_runs_and_writes_valid_json(tmp_path: Path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--quick", "--json", str(out)]) == 0
+    rep = _strict_json(out.read_text())
+    assert rep["mode"] == "quick"
+    assert set(rep["studies"]) == set(STUDIES)
+    assert not [n for n, s in rep["studies"].items() if "error" in s]
+    for key in HEADLINES:
+        assert key in rep and _finite_or_null(rep[key]), key
+    # measured in quick mode too; the 1000-run wall time is not (quick runs 100)
+    for key in ("loop_rate_over_bare_rate", "jsbsim_mc_efficiency_2_workers",
+                "telemetry_overhead_ratio"):
+        assert rep[key] is not None and rep[key] > 0, key
+    assert rep["reduced_mc_1000_wall_s"] is None
+    assert rep["studies"]["reduced"]["study"]["worst_wall_s"] > 0
+    rss = rep["peak_rss_mb"]
+    assert {"idle_import", "reduced_mc", "jsbsim_mc"} <= set(rss)
+    assert all(isinstance(v, int | float) and v > 0 for v in rss.values())
+    assert set(rep["targets"]) == {t.key for t in TARGETS}
+    assert all(t["met"] in (True, False, None) for t in rep["targets"].values())
+    assert all(_finite_or_null(x) or isinstance(x, str | bool) for x in _leaves(rep))
+    assert rep["machine"]["versions"]["jsbsim"]
+    text = capsys.readouterr().out
+    assert "Targets (issue 9)" in text and "loop_rate_over_bare_rate" in text

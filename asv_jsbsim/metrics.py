@@ -89,9 +89,17 @@ class MetricAccumulator:
         self.run_len_loose = np.zeros(n_runs, dtype=int)
         self.ct_loose = np.full(n_runs, np.nan)
         self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
+        self.skipped = np.zeros(n_runs, dtype=int)  # samples of runs that had left the envelope
 
-    def add(self, e, u, rho=None) -> None:
-        """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg)."""
+    def add(self, e, u, rho=None, active=None) -> None:
+        """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg).
+
+        ``active`` (bool per run, default all): runs marked False (diverged) skip the sample,
+        so their indexes cover only the samples before they left the envelope.
+        """
+        if active is not None and not np.all(active):
+            self._add_masked(e, u, rho, np.asarray(active, bool))
+            return
         a = np.abs(e)
         self.sum_abs += a
         self.sum_sq += a * a
@@ -105,17 +113,36 @@ class MetricAccumulator:
             self.violations += ratio >= 1.0
         self.n += 1
 
-    def _convergence(self, inside, run_len, ct):
+    def _add_masked(self, e, u, rho, active) -> None:
+        a = np.where(active, np.abs(e), 0.0)
+        uu = np.where(active, u, 0.0)
+        self.sum_abs += a
+        self.sum_sq += a * a
+        self.sum_u2 += uu * uu
+        self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct, active)
+        self.run_len_loose = self._convergence(a <= CT_LOOSE_TOLERANCE_DEG, self.run_len_loose,
+                                               self.ct_loose, active)
+        if self.funnel and rho is not None:
+            ratio = np.where(active, a / rho, 0.0)
+            self.max_ratio = np.maximum(self.max_ratio, ratio)
+            self.violations += ratio >= 1.0
+        self.skipped += ~active
+        self.n += 1
+
+    def _convergence(self, inside, run_len, ct, active=None):
         """Count consecutive samples inside the tolerance; set CT at the 10th (in place)."""
-        run_len = np.where(inside, run_len + 1, 0)
+        run_len = np.where(inside, run_len + 1, 0) if active is None else np.where(
+            active, np.where(inside, run_len + 1, 0), run_len)
         hit = (run_len == CT_HOLD_SAMPLES) & np.isnan(ct)
+        if active is not None:
+            hit &= active
         if np.any(hit):
             ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
         return run_len
 
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
         """The indexes so far; the funnel counters come from the controller (λ clamps, yields)."""
-        n = max(self.n, 1)
+        n = np.maximum(self.n - self.skipped, 1) if np.any(self.skipped) else max(self.n, 1)
         av = self.sum_abs / n
         sd = np.sqrt(np.maximum(self.sum_sq / n - av * av, 0.0))
         kw = {}
@@ -173,6 +200,7 @@ class ScalarMetricAccumulator(MetricAccumulator):
         self.ct, self.ct_loose = self._ct * one, self._ct_loose * one
         self.max_ratio = self._max_ratio * one
         self.violations = np.full(1, self._violations)
+        self.skipped = np.zeros(1, dtype=int)
         return super().result(clamp_samples, yield_samples)
 
 

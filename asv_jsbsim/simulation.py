@@ -227,7 +227,6 @@ def _batch(plant, controller, s, r_all, pending, result, record, envelope, obser
         u = controller.update(float(tk), y, r, ua)
         tel = controller.telemetry()
         e = r_all[k] - s.theta
-        acc.add(e, u, tel.get("rho"))
         bad = ~((np.abs(s.theta) < envelope.max_abs_theta_deg)
                 & (np.abs(s.q) < envelope.max_abs_q_deg_s)
                 & (np.abs(s.alpha) < envelope.max_abs_alpha_deg))
@@ -237,6 +236,8 @@ def _batch(plant, controller, s, r_all, pending, result, record, envelope, obser
                      & (s.altitude_m < h_hi))
         if s.status is not None:
             bad = np.ones(n_runs, dtype=bool)
+        # a run's indexes cover its samples inside the envelope (recorded all the same)
+        acc.add(e, u, tel.get("rho"), ~bad & np.isnan(diverged_at))
         if np.any(bad):
             new = bad & np.isnan(diverged_at)
             for i in np.flatnonzero(new):

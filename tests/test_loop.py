@@ -230,3 +230,25 @@ def test_scenario_envelope_rejects_bad_values(tmp_path, table, needle):
     with pytest.raises(ScenarioError, match="envelope") as err:
         load_scenario(f)
     assert needle in str(err.value)
+
+
+def test_a_diverged_batch_run_keeps_finite_metrics_of_its_samples_inside(stub_vehicle,
+                                                                        case1_condition):
+    """Run 1 leaves the envelope; its AV covers only its samples before that, and runs 0 and
+    2 get exactly the metrics they get alone."""
+    dist = [0.0, 5e4, 0.0]
+    plant = ReducedPitchModel(stub_vehicle, case1_condition, n_runs=3,
+                              perturbations={"qdot_disturbance_deg_s2": dist})
+    res = simulate(plant, LADRCPPC(plant.b0), Step(amplitude_deg=1.0), 1.0)
+    alone = simulate(ReducedPitchModel(stub_vehicle, case1_condition), LADRCPPC(plant.b0),
+                     Step(amplitude_deg=1.0), 1.0)
+    assert res.metrics.run(0).to_dict() == res.metrics.run(2).to_dict() == \
+        alone.metrics.to_dict()
+    m1 = res.metrics.run(1)
+    t_stop = float(res.status[1].split("t=")[1].split(" s")[0])
+    k_stop = round(t_stop / plant.h)
+    e = res.channels["error"][:k_stop, 1]
+    assert math.isfinite(m1.av_deg) and m1.av_deg == pytest.approx(np.mean(np.abs(e)),
+                                                                   rel=1e-12)
+    assert m1.acc_deg2_s == pytest.approx(np.sum(res.channels["u_cmd"][:k_stop, 1] ** 2)
+                                          * plant.h, rel=1e-12)

@@ -75,7 +75,7 @@ class BenchConfig:
 FULL = BenchConfig(
     quick=False, loop_duration_s=4.0, loop_repeats=5, decimations=(2, 5, 10),
     reduced_ns=(1, 100, 1000, 10000), reduced_duration_s=1.0, reduced_repeats=3,
-    study_runs=1000, study_repeats=2, mc_runs=32, mc_duration_s=4.0, mc_repeats=2,
+    study_runs=1000, study_repeats=3, mc_runs=32, mc_duration_s=4.0, mc_repeats=2,
     telemetry_duration_s=4.0, telemetry_repeats=3,
     mem_reduced_runs=(250, 1000), mem_jsbsim_runs=(20, 80), mem_jsbsim_duration_s=1.0)
 
@@ -121,8 +121,25 @@ def _now() -> float:
     return time.perf_counter()
 
 
+def _cpu() -> float:
+    return time.process_time()
+
+
 def _best(xs: Iterable[float]) -> float:
     return min(xs)
+
+
+Timing = tuple[float, float]  # (wall s, CPU s of this process)
+
+
+def _wall(xs: Iterable[Timing]) -> float:
+    """Best wall time of several (wall, cpu) measurements."""
+    return min(w for w, _ in xs)
+
+
+def _cpu_best(xs: Iterable[Timing]) -> float:
+    """Best CPU time of several (wall, cpu) measurements."""
+    return min(c for _, c in xs)
 
 
 def clean(obj: Any) -> Any:
@@ -199,6 +216,32 @@ def machine_info() -> dict:
     }
 
 
+def _machine_busy_s() -> float | None:
+    """CPU seconds all processes of this (virtual) machine have used since boot (/proc/stat)."""
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        f = Path("/proc/stat").read_text().splitlines()[0].split()
+        user, nice, system, _idle, _iowait, irq, softirq = (int(x) for x in f[1:8])
+        return (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK")
+    return None
+
+
+def _own_cpu_s() -> float:
+    """CPU seconds of this process and of its waited-for children."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _cpu_load(busy0: float | None, own0: float, wall: float) -> dict:
+    """Cores in use on the machine during ``wall`` seconds, by this bench and by others."""
+    busy1 = _machine_busy_s()
+    if busy0 is None or busy1 is None or wall <= 0:
+        return {"machine_busy_cores": None, "this_process_cores": None, "other_cores": None}
+    busy = (busy1 - busy0) / wall
+    own = (_own_cpu_s() - own0) / wall
+    return {"machine_busy_cores": busy, "this_process_cores": own,
+            "other_cores": max(busy - own, 0.0)}
+
+
 def _mem_total_mb() -> float | None:
     with contextlib.suppress(OSError, ValueError, IndexError):
         for line in Path("/proc/meminfo").read_text().splitlines():
@@ -214,20 +257,20 @@ def _controller(name: str, b0: float, h: float):
     return LADRC(b0=b0, h=h, name=name) if name == "ladrc" else LADRCPPC(b0=b0, h=h, name=name)
 
 
-def _time_reset(plant) -> float:
-    t0 = _now()
+def _time_reset(plant) -> Timing:
+    t0, c0 = _now(), _cpu()
     plant.reset()
-    return _now() - t0
+    return _now() - t0, _cpu() - c0
 
 
-def _time_bare(plant, frames: int) -> float:
+def _time_bare(plant, frames: int) -> Timing:
     """``frames`` bare ``fdm.run()`` calls on the freshly trimmed FDM of ``plant``."""
     plant.reset()
     run = plant.fdm.run
-    t0 = _now()
+    t0, c0 = _now(), _cpu()
     for _ in range(frames):
         run()
-    return _now() - t0
+    return _now() - t0, _cpu() - c0
 
 
 class _Timed:
@@ -290,9 +333,9 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
     p1 = plants[1]
     cases = [(c, rec, 1) for c in LOOP_CONTROLLERS for rec in (True, False)]
     cases += [("ladrc_ppc", False, k) for k in cfg.decimations]
-    times: dict[tuple, list[float]] = {c: [] for c in cases}
-    reset_s: dict[int, list[float]] = {k: [] for k in plants}
-    bare_s: list[float] = []
+    times: dict[tuple, list[Timing]] = {c: [] for c in cases}
+    reset_s: dict[int, list[Timing]] = {k: [] for k in plants}
+    bare_s: list[Timing] = []
     parts: dict[str, list[float]] = {}
     status: set[str] = set()
     for rep in range(cfg.loop_repeats):
@@ -304,26 +347,27 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
             name, rec, k = case
             p = plants[k]
             ctrl = _controller(name, p.b0, p.h)
-            t0 = _now()
+            t0, c0 = _now(), _cpu()
             res = simulate(p, ctrl, cmd, dur, record=rec)
-            times[case].append(_now() - t0)
+            times[case].append((_now() - t0, _cpu() - c0))
             status.update(res.status)
         inner = _instrumented_run(p1, _controller("ladrc_ppc", p1.b0, p1.h), cmd, dur)
         for key, val in inner.items():
             if val is not None:
                 parts.setdefault(key, []).append(val)
 
-    bare = _best(bare_s)
-    resets = {k: _best(v) for k, v in reset_s.items()}
+    bare, bare_cpu = _wall(bare_s), _cpu_best(bare_s)
+    resets = {k: _wall(v) for k, v in reset_s.items()}
     rows = []
     for case in cases:
         name, rec, k = case
-        loop = max(_best(times[case]) - resets[k], 1e-12)
+        loop = max(_wall(times[case]) - resets[k], 1e-12)
+        loop_cpu = max(_cpu_best(times[case]) - _cpu_best(reset_s[k]), 1e-12)
         rows.append({"controller": name, "record": rec, "frames_per_sample": k, "h_s": k * dt,
-                     "simulate_wall_s": _best(times[case]), "loop_s": loop,
+                     "simulate_wall_s": _wall(times[case]), "loop_s": loop,
                      "us_per_frame": loop / frames * 1e6,
                      "us_per_sample": loop / (frames // k) * 1e6,
-                     "rate_over_bare": bare / loop})
+                     "rate_over_bare": bare / loop, "rate_over_bare_cpu": bare_cpu / loop_cpu})
     head = next(r for r in rows if r["controller"] == "ladrc_ppc" and not r["record"]
                 and r["frames_per_sample"] == 1)
     us = lambda x: None if x is None else x / frames * 1e6  # noqa: E731
@@ -337,11 +381,12 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
         "aircraft": p1.aircraft, "dt_s": dt, "duration_s": dur, "frames": frames,
         "repeats": cfg.loop_repeats, "command": "step 1 deg",
         "bare_s": bare, "bare_us_per_frame": us(bare), "bare_frames_per_s": frames / bare,
-        "reset_ms": resets[1] * 1e3,
+        "reset_ms": resets[1] * 1e3, "bare_cpu_s": bare_cpu,
         "cases": rows,
         "breakdown_us_per_sample": bd,
         "status": sorted(status),
         "loop_rate_over_bare_rate": head["rate_over_bare"],
+        "loop_rate_over_bare_rate_cpu": head["rate_over_bare_cpu"],
         "headline": "LADRC-PPC, record=False (as Monte Carlo), controller every frame (h = dt)",
     }
 
@@ -376,25 +421,27 @@ def bench_reduced(cfg: BenchConfig = FULL, progress: Progress | None = None) -> 
         t = _best(ts)
         thr.append({"n_runs": n, "steps": steps, "wall_s": t, "us_per_step": t / steps * 1e6,
                     "runs_steps_per_s": n * steps / t})
-    study: dict[str, float] = {}
+    runs_t: dict[str, list[Timing]] = {name: [] for name in sc.controllers}
     failed: dict[str, int] = {}
     with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp:
-        for name in sc.controllers:
-            ts = []
-            for rep in range(cfg.study_repeats):
-                _say(progress, f"reduced: Case 3 study, {cfg.study_runs} runs, {name}")
-                t0 = _now()
+        for rep in range(cfg.study_repeats):  # controllers interleaved within each repeat
+            for name in sc.controllers:
+                _say(progress, f"reduced: Case 3 study, {cfg.study_runs} runs, {name} "
+                     f"(repeat {rep + 1}/{cfg.study_repeats})")
+                t0, c0 = _now(), _cpu()
                 res = run_study(sc, Path(tmp) / f"{name}-{rep}", plant="reduced",
                                 runs=cfg.study_runs, controllers=[name], workers=1)
-                ts.append(_now() - t0)
+                runs_t[name].append((_now() - t0, _cpu() - c0))
                 failed[name] = res.summary["failed"]
-            study[name] = _best(ts)
+    study = {name: _wall(v) for name, v in runs_t.items()}
+    study_cpu = {name: _cpu_best(v) for name, v in runs_t.items()}
     worst = max(study.values()) if study else None
     return {
         "scenario": sc.name, "h_s": h, "controller": "ladrc_ppc",
         "throughput": thr,
         "study": {"runs": cfg.study_runs, "duration_s": sc.duration_s,
-                  "repeats": cfg.study_repeats, "wall_s": study, "failed_runs": failed,
+                  "repeats": cfg.study_repeats, "wall_s": study, "cpu_s": study_cpu,
+                  "failed_runs": failed,
                   "worst_wall_s": worst,
                   "runs_steps_per_s": {n: cfg.study_runs * round(sc.duration_s / h) / t
                                        for n, t in study.items()}},
@@ -418,7 +465,8 @@ def bench_jsbsim_mc(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     """A JSBSim Case 3 study (LADRC-PPC) with 1 and 2 workers against its lower bound.
 
     Bare run = ``plant.reset()`` (fresh FDM, trim) + the run's frames of ``fdm.run()``, no
-    controller, measured here (best of 3). Lower bound for w workers = N × bare / w.
+    controller, measured here (best of 3 + one before each timed study). Lower bound for w
+    workers = N × bare / w.
     Measured: ``run_study(workers=1)`` (in this process, as the CLI does for one worker);
     ``run_study(workers=2)`` "cold", which starts its own process pool as the CLI does; and
     "warm", on a pool started beforehand whose workers have already built a plant. The three
@@ -436,11 +484,14 @@ def bench_jsbsim_mc(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     _say(progress, "jsbsim_mc: bare run time")
     plant = build_plant(sc, "jsbsim")
     frames = round(sc.duration_s / plant.dt)
-    bares = []
-    for _ in range(3):
+    bares: list[float] = []
+
+    def time_bare_run() -> None:  # cheap: measured again before every timed study
         r = _time_reset(plant)
-        bares.append(r + _time_bare(plant, frames))
-    bare = _best(bares)
+        bares.append(r[0] + _time_bare(plant, frames)[0])
+
+    for _ in range(3):
+        time_bare_run()
     times: dict[str, list[float]] = {"1_worker": [], "2_workers_cold": [], "2_workers_warm": []}
     failed = 0
     with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp, mc.process_pool(2) as pool:
@@ -450,6 +501,7 @@ def bench_jsbsim_mc(cfg: BenchConfig = FULL, progress: Progress | None = None) -
 
         def study(label: str, rep: int, **kw) -> None:
             nonlocal failed
+            time_bare_run()
             _say(progress, f"jsbsim_mc: {n} runs, {label.replace('_', ' ')} "
                  f"(repeat {rep + 1}/{cfg.mc_repeats})")
             t0 = _now()
@@ -463,6 +515,7 @@ def bench_jsbsim_mc(cfg: BenchConfig = FULL, progress: Progress | None = None) -
             study("2_workers_cold", rep, workers=2)
             study("2_workers_warm", rep, executor=pool)
     measured = {k: _best(v) for k, v in times.items()}
+    bare = _best(bares)
     lb = {"1_worker": n * bare, "2_workers_cold": n * bare / 2, "2_workers_warm": n * bare / 2}
     eff = {k: lb[k] / measured[k] for k in measured}
     rate = {k: n / v for k, v in measured.items()}
@@ -689,13 +742,16 @@ def run_benchmarks(cfg: BenchConfig = FULL, only: Iterable[str] | None = None,
     for name in STUDIES:
         if name not in chosen:
             continue
-        t0 = _now()
+        t0, busy0, own0 = _now(), _machine_busy_s(), _own_cpu_s()
         try:
             res = BENCHES[name](cfg, progress)
         except Exception as err:  # the bench reports the failure and goes on
             res = {"error": f"{type(err).__name__}: {err}"}
             _say(progress, f"{name}: FAILED: {res['error']}")
         res["bench_wall_s"] = _now() - t0
+        res["cpu_load"] = _cpu_load(busy0, own0, res["bench_wall_s"])
+        if name == "jsbsim_mc":  # its pool workers are the forkserver's children, not ours
+            res["cpu_load"]["other_cores"] = None
         report["studies"][name] = res
     st = report["studies"]
     for key, study in HEADLINE_OF.items():
@@ -757,6 +813,16 @@ def format_report(rep: dict) -> str:
     out.append(_table(["measurement", "value", "target", "status", "meaning"], rows))
     rss = ", ".join(f"{k} {_f(x, '.0f')} MB" for k, x in rep["peak_rss_mb"].items())
     out.append(f"  peak RSS: {rss}")
+    loads = []
+    for name in STUDIES:
+        cl = st.get(name, {}).get("cpu_load", {})
+        if cl.get("other_cores") is not None:
+            loads.append(f"{name} {cl['other_cores']:.2f}")
+        elif cl.get("machine_busy_cores") is not None:
+            loads.append(f"{name} n/a (machine {cl['machine_busy_cores']:.2f} incl. workers)")
+    if loads:
+        out.append(f"  CPU cores used by other processes during each study (of "
+                   f"{m['cpu_count']}): {', '.join(loads)}")
     end = " ".join(str(x) for x in m.get("loadavg_end", []))
     out.append(f"\nbench wall time {rep['wall_s']:.1f} s; load average at the end {end} "
                f"(a load near the CPU count means other work shared the cores)")
@@ -782,7 +848,9 @@ def _fmt_loop(s: dict) -> str:
         f"{_f(b['controller_telemetry'], '.1f')} + simulate() itself "
         f"{_f(b['simulate_rest'], '.1f')}",
         f"  headline loop_rate_over_bare_rate = {s['loop_rate_over_bare_rate']:.3f} "
-        f"({s['headline']}); run status {', '.join(s['status'])}",
+        f"({s['headline']}); the same by CPU time of this process (insensitive to other "
+        f"load): {_f(s.get('loop_rate_over_bare_rate_cpu'), '.3f')}; run status "
+        f"{', '.join(s['status'])}",
     ])
 
 
@@ -791,7 +859,7 @@ def _fmt_reduced(s: dict) -> str:
              _f(r["us_per_step"], ".1f"), _f(r["runs_steps_per_s"], ".3g")]
             for r in s["throughput"]]
     st = s["study"]
-    srows = [[n, _f(t, ".3f"), _f(st["runs_steps_per_s"][n], ".3g"),
+    srows = [[n, _f(t, ".3f"), _f(st["cpu_s"][n], ".3f"), _f(st["runs_steps_per_s"][n], ".3g"),
               str(st["failed_runs"][n])] for n, t in st["wall_s"].items()]
     return "\n".join([
         f"2. Reduced model (vectorised, {s['controller']}, record off, h = "
@@ -799,7 +867,9 @@ def _fmt_reduced(s: dict) -> str:
         _table(["N runs", "steps", "wall s", "us/step", "runs*steps/s"], rows),
         f"  Case 3 study ({s['scenario']}: {st['runs']} runs x {st['duration_s']:g} s per "
         f"controller, run_study in this process, best of {st['repeats']}):",
-        _table(["controller", "wall s", "runs*steps/s", "failed runs"], srows),
+        _table(["controller", "wall s", "CPU s", "runs*steps/s", "failed runs"], srows),
+        "  (CPU s: this process's CPU time in the best repeat; wall well above it means other "
+        "work shared the core)",
     ] + ([] if s["reduced_mc_1000_wall_s"] is not None else
          [f"  (quick mode: {st['runs']} runs, not the 1000 of the target)"]))
 

@@ -1,7 +1,8 @@
 """``asv-jsbsim`` command line: run, reproduce, montecarlo, validate, bench, scenarios, schema.
 
 User mistakes (bad scenario, bad flag value, existing output folder, initial error outside the
-funnel) end with one clear message on stderr and exit status 2, never a traceback.
+funnel) end with one clear message on stderr and exit status 2, never a traceback. A run that
+left the flight envelope keeps its results and `run` exits with status 1.
 """
 
 from __future__ import annotations
@@ -89,6 +90,11 @@ def cmd_run(args) -> int:
     rrd = tel.close() if tel else None
     print(res.table())
     print(f"\nwrote {out}/metrics.json" + (f", {rrd}" if rrd else ""))
+    left = [name for name, r in res.results.items() if not r.ok]
+    if left:
+        sys.stderr.write(f"note: {', '.join(left)} left the flight envelope (status above; "
+                         "data kept up to that sample); exit status 1\n")
+        return 1
     return 0
 
 

@@ -45,6 +45,20 @@ def test_existing_output_is_not_overwritten(tmp_path: Path, capsys):
     assert main([*args, "--overwrite"]) == 0
 
 
+def test_run_that_leaves_the_envelope_keeps_its_results_and_exits_1(tmp_path: Path, capsys):
+    out = tmp_path / "out"
+    rc = main(["run", str(_short(tmp_path, "[envelope]\nmax_abs_theta_deg = 0.5\n")),
+               "--plant", "reduced", "--out", str(out), "--rerun", "off"])
+    assert rc == 1
+    m = json.loads((out / "metrics.json").read_text())
+    for name in ("ladrc", "ladrc_ppc"):
+        assert m[name]["status"].startswith("diverged at t=") and "theta" in m[name]["status"]
+        assert m[name]["av_deg"] > 0
+    assert (out / "timeseries_ladrc.csv").exists()
+    captured = capsys.readouterr()
+    assert "left the flight envelope" in captured.err and "Traceback" not in captured.err
+
+
 @pytest.mark.parametrize("extra, fragment", [
     ("duration_s_typo = 3\n", "duration_s_typo"),
     ("[command]\nkind = 'step'\namplitude_deg = 2.0\n", "not inside the funnel"),

@@ -1,4 +1,5 @@
-"""``asv-jsbsim`` command line: run, reproduce, montecarlo, validate, bench, scenarios, schema.
+"""``asv-jsbsim`` command line: run, reproduce, montecarlo, validate, robustness, bench, scenarios,
+schema, check.
 
 User mistakes (bad scenario, bad flag value, existing output folder, initial error outside the
 funnel) end with one clear message on stderr and exit status 2, never a traceback. A run that
@@ -188,11 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", "-o", type=Path, default=None)
     p.set_defaults(func=cmd_schema)
 
-    for extra in ("montecarlo", "validate", "bench"):
-        try:
-            mod = __import__(f"asv_jsbsim.{extra}_cli", fromlist=["register"])
-        except ModuleNotFoundError:
-            continue
+    from . import bench_cli, montecarlo_cli, robustness_cli, validate_cli
+
+    for mod in (montecarlo_cli, validate_cli, robustness_cli, bench_cli):
         mod.register(sub, telemetry_flags)
     return ap
 

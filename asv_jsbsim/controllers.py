@@ -98,8 +98,9 @@ class LADRCPPC(LADRC):
     ``step_threshold`` (deg) the funnel restarts at the jump (the paper's funnel is defined for
     one constant command from t = 0). ``widen_rho0``: instead of rejecting an initial error
     outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``. ``yield_on_saturation``:
-    while the fin lags the last command by more than ``saturation_tol_deg`` (position or rate
-    limit; a 150 rad/s lag alone stays below 0.1° up to 15 deg/s) and |λ| > ``yield_lambda``,
+    while the fin has missed the command by more than ``saturation_tol_deg``, in one direction,
+    for ``saturation_samples`` samples in a row (a position or rate limit; lag and sensor noise
+    do not persist like that) and |λ| > ``yield_lambda``,
     the funnel restarts at the current error (``_maybe_yield``); samples counted in
     ``yield_count``. Not in the paper: without it a saturated fin meets an unbounded barrier
     gain.
@@ -116,6 +117,7 @@ class LADRCPPC(LADRC):
     yield_on_saturation: bool = True
     yield_lambda: float = 0.9
     saturation_tol_deg: float = 0.1
+    saturation_samples: int = 5
     name: str = "ladrc_ppc"
     rho0_used: object = field(default=None, init=False)
 
@@ -129,6 +131,8 @@ class LADRCPPC(LADRC):
             raise ValueError("yield_lambda must be in (0, 1 - clamp_margin)")
         if not self.saturation_tol_deg > 0:
             raise ValueError("saturation_tol_deg must be > 0")
+        if not (isinstance(self.saturation_samples, int) and self.saturation_samples >= 1):
+            raise ValueError("saturation_samples must be an integer >= 1")
         if self.kp_rule == "printed":
             self.kp = self.rho_inf * self.omega_c**2
         elif self.kp_rule != "wc2":
@@ -143,6 +147,7 @@ class LADRCPPC(LADRC):
         self.clamp_count = np.zeros(np.shape(e0), dtype=int) if np.ndim(e0) else 0
         self.yield_count = 0 * self.clamp_count
         self._u_prev = 0.0 * e0
+        self._sat_run = 0 * self.clamp_count
         self.rho = self._rho0
         self.lam = (r0 - y0) / self._rho0
 
@@ -184,7 +189,7 @@ class LADRCPPC(LADRC):
         saturated fin cannot hold, and with a rate-limited fin the loop falls into a bang-bang
         limit cycle (measured on JSBSim). The funnel then decays again from ρ0' at κ.
         """
-        saturated = abs(self._u_prev - u_applied) > self.saturation_tol_deg
+        saturated = self._saturation(self._u_prev - u_applied)
         if isinstance(lam, float):
             if not (saturated and abs(lam) > self.yield_lambda):
                 return rho, lam
@@ -199,6 +204,25 @@ class LADRCPPC(LADRC):
         self._rho0 = np.where(mask, np.abs(r - z1) / self.yield_lambda, self._rho0)
         return (np.where(mask, self._rho0, rho),
                 np.where(mask, np.copysign(self.yield_lambda, lam), lam))
+
+    def _saturation(self, shortfall):
+        """True where the fin has missed the command by > ``saturation_tol_deg``, in the same
+        direction, for ``saturation_samples`` samples in a row (a limit, not lag or noise)."""
+        tol, n = self.saturation_tol_deg, self.saturation_samples
+        if isinstance(shortfall, float):
+            run = self._sat_run
+            if shortfall > tol:
+                run = run + 1 if run > 0 else 1
+            elif shortfall < -tol:
+                run = run - 1 if run < 0 else -1
+            else:
+                run = 0
+            self._sat_run = run
+            return abs(run) >= n
+        run = np.asarray(self._sat_run)
+        self._sat_run = np.where(shortfall > tol, np.maximum(run, 0) + 1,
+                                 np.where(shortfall < -tol, np.minimum(run, 0) - 1, 0))
+        return np.abs(self._sat_run) >= n
 
     def _maybe_restart(self, t, r, z1) -> None:
         jump = abs(r - self._r_prev)
@@ -225,4 +249,5 @@ class LADRCPPC(LADRC):
                 "kappa": self.kappa, "kp_rule": self.kp_rule, "clamp_margin": self.clamp_margin,
                 "restart_on_step": self.restart_on_step, "widen_rho0": self.widen_rho0,
                 "yield_on_saturation": self.yield_on_saturation,
-                "yield_lambda": self.yield_lambda, "saturation_tol_deg": self.saturation_tol_deg}
+                "yield_lambda": self.yield_lambda, "saturation_tol_deg": self.saturation_tol_deg,
+                "saturation_samples": self.saturation_samples}

@@ -108,7 +108,8 @@ def build_controller(name: str, cfg: ControllerConfig, b0: float, h: float) -> L
                     kp_rule=cfg.kp_rule, clamp_margin=cfg.clamp_margin,
                     restart_on_step=cfg.restart_on_step, widen_rho0=cfg.widen_rho0,
                     yield_on_saturation=cfg.yield_on_saturation, yield_lambda=cfg.yield_lambda,
-                    saturation_tol_deg=cfg.saturation_tol_deg)
+                    saturation_tol_deg=cfg.saturation_tol_deg,
+                    saturation_samples=cfg.saturation_samples)
 
 
 def scenario_events(sc: Scenario) -> list[Event]:

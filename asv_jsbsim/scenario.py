@@ -100,6 +100,7 @@ class ControllerConfig(_Model):
     yield_on_saturation: bool = True
     yield_lambda: Annotated[float, Field(gt=0, lt=0.999)] = 0.9
     saturation_tol_deg: Positive = 0.1
+    saturation_samples: Annotated[int, Field(ge=1, le=10_000)] = 5
 
     @model_validator(mode="after")
     def _funnel(self):

@@ -258,9 +258,23 @@ def test_restart_on_step_per_run_and_rejects_big_jump(stub_vehicle, case1_condit
 
 def _yield_probe(**kw):
     """A PPC whose LESO sits at z = (0, 0, 0) and a 1° command: λ = 1/ρ(t)."""
-    ctl = LADRCPPC(-50.0, rho0=1.5, **kw)
+    ctl = LADRCPPC(-50.0, rho0=1.5, **({"saturation_samples": 1} | kw))
     ctl.reset(0.0, 1.0, 0.0)
     return ctl
+
+
+def test_saturation_needs_a_persistent_one_sided_shortfall():
+    """Lag or noise makes the fin miss the command now and then, in either direction; a limit
+    makes it miss in one direction sample after sample."""
+    ctl = LADRCPPC(-50.0, saturation_samples=5, saturation_tol_deg=0.1)
+    ctl.reset(0.0, 0.0, 0.0)
+    assert [ctl._saturation(0.5) for _ in range(6)] == [False] * 4 + [True] * 2
+    assert not ctl._saturation(0.05)  # within tolerance: the count restarts
+    assert [ctl._saturation(x) for x in (0.5, -0.5) * 4] == [False] * 8  # alternating: never
+    batch = LADRCPPC(-50.0, saturation_samples=2)
+    batch.reset(np.zeros(3), np.zeros(3), 0.0)
+    seq = [np.array([0.5, 0.5, 0.5]), np.array([0.5, -0.5, 0.01])]
+    np.testing.assert_array_equal([batch._saturation(x) for x in seq][-1], [True, False, False])
 
 
 def test_funnel_yields_only_when_the_fin_does_not_deliver():
@@ -297,7 +311,7 @@ def test_funnel_yield_can_be_switched_off():
 
 
 def test_funnel_yield_per_run_in_a_batch():
-    ctl = LADRCPPC(-50.0, rho0=1.5)
+    ctl = LADRCPPC(-50.0, rho0=1.5, saturation_samples=1)
     ctl.reset(np.zeros(2), np.ones(2), 0.0)
     u = ctl.update(0.0, np.zeros(2), np.ones(2), np.zeros(2))
     ctl.leso.reset(np.zeros(2))
@@ -316,7 +330,8 @@ def test_case1_never_yields(case1):
 
 @pytest.mark.parametrize("kwargs", [{"rho0": 0.04}, {"rho_inf": 0.0}, {"kappa": 0.0},
                                     {"kp_rule": "paper"}, {"clamp_margin": 0.0},
-                                    {"yield_lambda": 1.0}, {"saturation_tol_deg": 0.0}])
+                                    {"yield_lambda": 1.0}, {"saturation_tol_deg": 0.0},
+                                    {"saturation_samples": 0}])
 def test_ppc_invalid_parameters(kwargs):
     with pytest.raises(ValueError):
         LADRCPPC(-53.0, **kwargs)

@@ -389,7 +389,6 @@ def test_actuator_saturation_ladrc_recovers_on_jsbsim():
 
 
 @pytest.mark.jsbsim
-@pytest.mark.xfail(strict=False, reason="PPC saturation limit cycle on JSBSim, being fixed")
 def test_actuator_saturation_ppc_recovers_on_jsbsim():
     r = run_scenario(load_scenario(SATURATION), "jsbsim", ["ladrc_ppc"]).results["ladrc_ppc"]
     _check_clean(r)

@@ -76,11 +76,20 @@ class JSBSimPlant:
         #: read the plant-specific channels (``Sample.extras``) each sample; the loop turns this
         #: off for runs that record nothing (Monte Carlo), saving ~10 property reads a sample
         self.record_extras = True
+        self._fresh = False
         self.fdm = None
         self.reset()
 
     # -- Plant interface -------------------------------------------------------------------
     def reset(self) -> Sample:
+        """A fresh FDM, trimmed, with the nominal perturbations; the sample at t = 0.
+
+        A plant that has not moved since its last reset (no :meth:`step`, no ``fdm.run()``,
+        no perturbation change) is reused as it is: trimming again would give the same state
+        (tested bit-identical), and it saves a trim per Monte Carlo run.
+        """
+        if self._fresh and self._get["time"]() == self._fresh_time:
+            return self._sample(self._pos_prev - self.delta_op)
         fdm = create_fdm(self.dt, flat_earth=self.flat_earth)
         set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps)
         for name, value in self.ablation.items():
@@ -111,6 +120,7 @@ class JSBSimPlant:
         self.cmd.set_double_value(0.0)
         self.t = 0.0
         self._pos_prev = self.r["pos"].get_double_value()
+        self._fresh, self._fresh_time = True, self._get["time"]()
         return self._sample(self._pos_prev - self.delta_op)
 
     def _set_limits(self) -> None:
@@ -122,6 +132,7 @@ class JSBSimPlant:
 
     def set_perturbation(self, name: str, value) -> None:
         check_perturbation(name)
+        self._fresh = False
         prop, factor = PROPERTY_OF[name]
         v = float(value if not hasattr(value, "__len__") else value[0])
         self.props.node(prop).set_double_value(factor * v)
@@ -129,6 +140,7 @@ class JSBSimPlant:
     def step(self, u) -> Sample:
         if type(u) is not float:
             u = float(u if not hasattr(u, "__len__") else u[0])
+        self._fresh = False
         self._cmd_set(u)
         run, pos = self._run, self._pos_get
         acted = self._pos_prev

@@ -8,6 +8,7 @@ holds a second copy of a vehicle number.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -201,8 +202,21 @@ def load_vehicle(
 
     ``root`` is a JSBSim root directory (containing ``aircraft/``); default ``AIRCRAFT_ROOT``.
     Raises :class:`VehicleDataError` naming the file and element when something is missing.
+    Parsed once per set of file versions (the XML files' sizes and modification times), so a
+    Monte Carlo that builds a plant per run does not re-read the XML.
     """
     folder = aircraft_dir(name, root)
+    return _load_vehicle(folder, name, root, reset, _file_versions(folder))
+
+
+def _file_versions(folder: Path) -> tuple:
+    files = sorted([*folder.glob("*.xml"), *folder.glob("Systems/*.xml")])
+    return tuple((str(f), st.st_mtime_ns, st.st_size) for f in files for st in [f.stat()])
+
+
+@functools.lru_cache(maxsize=32)
+def _load_vehicle(folder: Path, name: str, root: Path | None, reset: str,
+                  versions: tuple) -> Vehicle:
     path = folder / f"{name}.xml"
     doc = _parse(path)
     if doc.tag != "fdm_config":

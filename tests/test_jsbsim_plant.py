@@ -126,3 +126,26 @@ def test_ppc_funnel_yields_to_a_saturated_fin_instead_of_a_limit_cycle():
     assert m_on["acc_deg2_s"] < 20 and m_on["ct_1e-3_s"] is not None
     assert m_on["funnel_yield_samples"] > 0 and m_on["lambda_clamp_samples"] == 0
     assert m_on["max_e_over_rho"] < 1.0
+
+
+def test_reset_reuses_an_untouched_trim_and_rebuilds_a_used_one():
+    """simulate() resets the plant it is given; a plant fresh from its constructor is reused
+    (one trim per Monte Carlo run, not two) and gives the same bits as a rebuilt one."""
+    p = JSBSimPlant()
+    fdm = p.fdm
+    p.reset()
+    assert p.fdm is fdm  # untouched: reused
+    a = [p.step(0.5).theta for _ in range(50)]
+    p.reset()
+    assert p.fdm is not fdm  # it had moved: a new FDM, trimmed again
+    b = [p.step(0.5).theta for _ in range(50)]
+    assert a == b
+    fdm = p.fdm
+    p.reset()
+    p.fdm.run()  # advanced outside the plant: rebuilt
+    p.reset()
+    assert p.fdm is not fdm
+    fdm = p.fdm
+    p.set_perturbation("m0_scale", 1.1)  # changed: rebuilt with the nominal value
+    p.reset()
+    assert p.fdm is not fdm and p.props.node("asv/scale/m0").get_double_value() == 1.0

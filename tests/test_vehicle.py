@@ -155,3 +155,16 @@ def test_aircraft_dir_and_env_override(tmp_path):
         capture_output=True, text=True, env=env, check=True,
     )  # fmt: skip
     assert Path(out.stdout.strip()) == tmp_path.resolve() / "aircraft"
+
+
+def test_vehicle_is_read_again_when_a_file_changes(tmp_path):
+    """load_vehicle is cached per file version: an edit to the XML is seen at once."""
+    xml = _copy(tmp_path)
+    m0 = load_vehicle(root=tmp_path).mass_kg
+    assert load_vehicle(root=tmp_path) is load_vehicle(root=tmp_path)  # cached
+    text = xml.read_text()
+    old = re.search(r"<emptywt[^>]*>\s*([0-9.eE+-]+)\s*<", text)
+    assert old is not None
+    xml.write_text(text.replace(old.group(0), old.group(0).replace(old.group(1), "8000.0 ")))
+    m1 = load_vehicle(root=tmp_path).mass_kg
+    assert m1 != m0 and m1 == pytest.approx(8000.0 * (m0 / float(old.group(1))))

@@ -63,6 +63,7 @@ class LADRC:
         self._started = False
 
     def _estimate(self, y, u_applied):
+        """(z1, z2, z3) at this sample: the LESO's initial state at the first one, then updated."""
         if self._started:
             return self.leso.update(y, u_applied)
         self._started = True
@@ -70,10 +71,7 @@ class LADRC:
 
     def update(self, t: float, y, r, u_applied):
         """One sample: update the LESO with (y, applied u) and return the elevator command."""
-        if self._started:
-            z1, z2, z3 = self.leso.update(y, u_applied)
-        else:
-            z1, z2, z3 = self._estimate(y, u_applied)
+        z1, z2, z3 = self._estimate(y, u_applied)
         return (self.kp * (r - z1) - self.kd * z2 - z3) / self.b0
 
     def telemetry(self) -> dict:

@@ -16,7 +16,8 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .commands import Command, Step
-from .plant import PERTURBATIONS
+from .controllers import LADRCPPC as _PPC
+from .plant import DEFAULT_ENVELOPE, PERTURBATIONS
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -87,20 +88,21 @@ class ControllerConfig(_Model):
     """One controller of the comparison; ``kind`` chooses LADRC (eq. 51) or LADRC-PPC (eq. 19)."""
 
     kind: Literal["ladrc", "ladrc_ppc"]
-    omega_o: Positive = 40.0
-    omega_c: Positive = 10.0
-    leso: Literal["zoh", "euler"] = "zoh"
-    rho0: Positive = 1.5
-    rho_inf: Positive = 0.05
-    kappa: Positive = 5.0
-    kp_rule: Literal["wc2", "printed"] = "wc2"
-    clamp_margin: Annotated[float, Field(gt=0, lt=0.5)] = 1e-6
-    restart_on_step: bool = True
-    widen_rho0: bool = False
-    yield_on_saturation: bool = True
-    yield_lambda: Annotated[float, Field(gt=0, lt=0.999)] = 0.9
-    saturation_tol_deg: Positive = 0.1
-    saturation_samples: Annotated[int, Field(ge=1, le=10_000)] = 5
+    # defaults are the controllers' own (controllers.py), not copies
+    omega_o: Positive = _PPC.omega_o
+    omega_c: Positive = _PPC.omega_c
+    leso: Literal["zoh", "euler"] = _PPC.discretisation
+    rho0: Positive = _PPC.rho0
+    rho_inf: Positive = _PPC.rho_inf
+    kappa: Positive = _PPC.kappa
+    kp_rule: Literal["wc2", "printed"] = _PPC.kp_rule
+    clamp_margin: Annotated[float, Field(gt=0, lt=0.5)] = _PPC.clamp_margin
+    restart_on_step: bool = _PPC.restart_on_step
+    widen_rho0: bool = _PPC.widen_rho0
+    yield_on_saturation: bool = _PPC.yield_on_saturation
+    yield_lambda: Annotated[float, Field(gt=0, lt=0.999)] = _PPC.yield_lambda
+    saturation_tol_deg: Positive = _PPC.saturation_tol_deg
+    saturation_samples: Annotated[int, Field(ge=1, le=10_000)] = _PPC.saturation_samples
 
     @model_validator(mode="after")
     def _funnel(self):
@@ -114,11 +116,11 @@ class ControllerConfig(_Model):
 class EnvelopeConfig(_Model):
     """Sane flight envelope; a run that leaves it stops with status "diverged at t=…: why"."""
 
-    max_abs_theta_deg: Positive = 60.0
-    max_abs_q_deg_s: Positive = 1000.0
-    max_abs_alpha_deg: Positive = 30.0
-    mach_range: tuple[NonNeg, Positive] = (0.5, 10.0)
-    altitude_range_m: tuple[Finite, Finite] = (0.0, 40_000.0)
+    max_abs_theta_deg: Positive = DEFAULT_ENVELOPE.max_abs_theta_deg
+    max_abs_q_deg_s: Positive = DEFAULT_ENVELOPE.max_abs_q_deg_s
+    max_abs_alpha_deg: Positive = DEFAULT_ENVELOPE.max_abs_alpha_deg
+    mach_range: tuple[NonNeg, Positive] = DEFAULT_ENVELOPE.mach_range
+    altitude_range_m: tuple[Finite, Finite] = DEFAULT_ENVELOPE.altitude_range_m
 
     @model_validator(mode="after")
     def _ranges(self):

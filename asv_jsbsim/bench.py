@@ -258,6 +258,9 @@ def _controller(name: str, b0: float, h: float):
 
 
 def _time_reset(plant) -> Timing:
+    """A reset that rebuilds and trims the FDM (the plant is moved first: an untouched plant's
+    reset is free, see JSBSimPlant.reset)."""
+    plant.step(0.0)
     t0, c0 = _now(), _cpu()
     plant.reset()
     return _now() - t0, _cpu() - c0
@@ -347,6 +350,7 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
             name, rec, k = case
             p = plants[k]
             ctrl = _controller(name, p.b0, p.h)
+            p.step(0.0)  # so that simulate()'s reset rebuilds, as the subtracted reset did
             t0, c0 = _now(), _cpu()
             res = simulate(p, ctrl, cmd, dur, record=rec)
             times[case].append((_now() - t0, _cpu() - c0))

@@ -2,6 +2,9 @@
 
 CT   convergence time: the first sample time from which |e1| ≤ 1e-6 deg holds for at least
      10 consecutive samples; ``None`` ("not converged") if that never happens in the horizon.
+TS   settling time (ours, not the paper's): the time from which |e1| ≤ 1e-3 deg holds to the
+     end of the run (at least 10 samples); ``None`` if it is outside at the end. Unlike CT it
+     sees every later command change (doublets, piecewise commands).
 AV   μe = (1/n)·Σ|e1(i)|                     (eq. 52), deg
 SD   σe = sqrt((1/n)·Σ(|e1(i)| − μe)²)       (eq. 53), deg (population form, as printed)
 ACC  Q = ∫u² dt                              (eq. 54), deg²·s with u in deg (held over each
@@ -43,6 +46,7 @@ class Metrics:
     h: float = 1e-3
     ct_loose_s: object = None
     yield_samples: object = None
+    settle_s: object = None
 
     @property
     def acc_rad2_s(self):
@@ -52,10 +56,11 @@ class Metrics:
         """The metrics of run i of a batch, as plain floats/ints (CT None if not converged)."""
         def pick(x, cast=float):
             return None if x is None else cast(np.asarray(x).reshape(-1)[i])
-        ct, ctl = pick(self.ct_s), pick(self.ct_loose_s)
+        ct, ctl, ts = pick(self.ct_s), pick(self.ct_loose_s), pick(self.settle_s)
         return Metrics(
             ct_s=None if ct is None or math.isnan(ct) else ct,
             ct_loose_s=None if ctl is None or math.isnan(ctl) else ctl,
+            settle_s=None if ts is None or math.isnan(ts) else ts,
             av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
             max_e_over_rho=pick(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
@@ -66,7 +71,7 @@ class Metrics:
         """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged."""
         m = self.run(0) if np.ndim(self.av_deg) else self
         d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "ct_1e-3_s": m.ct_loose_s,
-             "av_deg": m.av_deg,
+             "settle_1e-3_s": m.settle_s, "av_deg": m.av_deg,
              "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s, "acc_rad2_s": m.acc_rad2_s}
         if m.max_e_over_rho is not None:
             d |= {"max_e_over_rho": m.max_e_over_rho,
@@ -90,6 +95,7 @@ class MetricAccumulator:
         self.ct_loose = np.full(n_runs, np.nan)
         self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
         self.skipped = np.zeros(n_runs, dtype=int)  # samples of runs that had left the envelope
+        self.last_out = np.full(n_runs, -1)  # last sample with |e1| > the loose tolerance
 
     def add(self, e, u, rho=None, active=None) -> None:
         """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg).
@@ -105,8 +111,9 @@ class MetricAccumulator:
         self.sum_sq += a * a
         self.sum_u2 += np.asarray(u) * u
         self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct)
-        self.run_len_loose = self._convergence(a <= CT_LOOSE_TOLERANCE_DEG, self.run_len_loose,
-                                               self.ct_loose)
+        inside = a <= CT_LOOSE_TOLERANCE_DEG
+        self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose)
+        self.last_out = np.where(inside, self.last_out, self.n)
         if self.funnel and rho is not None:
             ratio = a / rho
             self.max_ratio = np.maximum(self.max_ratio, ratio)
@@ -120,8 +127,9 @@ class MetricAccumulator:
         self.sum_sq += a * a
         self.sum_u2 += uu * uu
         self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct, active)
-        self.run_len_loose = self._convergence(a <= CT_LOOSE_TOLERANCE_DEG, self.run_len_loose,
-                                               self.ct_loose, active)
+        inside = a <= CT_LOOSE_TOLERANCE_DEG
+        self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose, active)
+        self.last_out = np.where(inside | ~active, self.last_out, self.n)
         if self.funnel and rho is not None:
             ratio = np.where(active, a / rho, 0.0)
             self.max_ratio = np.maximum(self.max_ratio, ratio)
@@ -152,8 +160,12 @@ class MetricAccumulator:
                   else np.asarray(clamp_samples),
                   "yield_samples": np.zeros_like(self.violations) if yield_samples is None
                   else np.asarray(yield_samples)}
+        # settled: inside from last_out + 1 to the end, for at least CT_HOLD_SAMPLES samples;
+        # a run that left the envelope has no end state to settle in
+        settled = (self.last_out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
+        ts = np.where(settled, (self.last_out + 1) * self.h, np.nan)
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
-                       h=self.h, ct_loose_s=self.ct_loose.copy(), **kw)
+                       h=self.h, ct_loose_s=self.ct_loose.copy(), settle_s=ts, **kw)
 
 
 class ScalarMetricAccumulator(MetricAccumulator):
@@ -166,7 +178,8 @@ class ScalarMetricAccumulator(MetricAccumulator):
     def __init__(self, h: float, funnel: bool = False) -> None:
         self.h, self.funnel, self.n = h, funnel, 0
         self._abs = self._sq = self._u2 = self._max_ratio = 0.0
-        self._len = self._len_loose = self._violations = 0
+        self._len = self._len_loose = self._violations = self._skipped = 0
+        self._last_out = -1
         self._ct = self._ct_loose = math.nan
 
     def add(self, e, u, rho=None) -> None:
@@ -186,6 +199,7 @@ class ScalarMetricAccumulator(MetricAccumulator):
                 self._ct_loose = (self.n - CT_HOLD_SAMPLES + 1) * self.h
         else:
             self._len_loose = 0
+            self._last_out = self.n
         if self.funnel and rho is not None:
             ratio = a / rho
             if ratio > self._max_ratio:
@@ -194,13 +208,19 @@ class ScalarMetricAccumulator(MetricAccumulator):
                 self._violations += 1
         self.n += 1
 
+    def skip(self) -> None:
+        """A sample outside the envelope: counted, kept out of the indexes (as ``active``)."""
+        self._skipped += 1
+        self.n += 1
+
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
         one = np.ones(1)
         self.sum_abs, self.sum_sq, self.sum_u2 = self._abs * one, self._sq * one, self._u2 * one
         self.ct, self.ct_loose = self._ct * one, self._ct_loose * one
         self.max_ratio = self._max_ratio * one
         self.violations = np.full(1, self._violations)
-        self.skipped = np.zeros(1, dtype=int)
+        self.skipped = np.full(1, self._skipped)
+        self.last_out = np.full(1, self._last_out)
         return super().result(clamp_samples, yield_samples)
 
 

@@ -35,6 +35,9 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     names = list(metrics)
     rows = [[METRIC_LABELS[k]] + [fmt(metrics[n].get(k)) for n in names] for k in KEYS]
     rows.insert(1, ["CT at 1e-3 deg [s]"] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names])
+    rows.insert(2, ["settled 1e-3 deg [s]"] + [fmt(metrics[n].get("settle_1e-3_s"), 4)
+                                               if metrics[n].get("settle_1e-3_s") is not None
+                                               else "not settled" for n in names])
     rows.append(["ACC Q [rad²·s]"] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
     if any("max_e_over_rho" in metrics[n] for n in names):
         rows.append(["max |e1|/ρ"] + [fmt(metrics[n].get("max_e_over_rho"), 3)

@@ -164,6 +164,7 @@ def _single_run(plant, controller, s, r_all, pending, result, record, envelope, 
         if bad or s.status is not None:
             # recorded for diagnosis, but kept out of the metrics (which stay finite)
             status = f"diverged at t={tk:.3f} s: {s.status or envelope.violation(s)}"
+            acc.skip()
         else:
             add(e, u, controller.rho if funnel else None)
         if record:

@@ -172,3 +172,36 @@ def test_clamp_samples_are_passed_through():
     m = acc.result(clamp_samples=np.array([3, 0]))
     assert m.run(0).clamp_samples == 3 and m.run(1).clamp_samples == 0
     assert m.run(0).to_dict()["lambda_clamp_samples"] == 3
+
+
+# --- settling time (ours): inside 1e-3° from then to the end -------------------------------
+
+def _settle(e, h=1e-3):
+    return metrics_from_trace(np.asarray(e, float), np.zeros(len(e)), h).run(0).settle_s
+
+
+def test_settle_is_the_last_entry_into_the_band_held_to_the_end():
+    h = 1e-3
+    # in at sample 5, out again at 30 (a later command step), back in at 41 for good
+    e = [1.0] * 5 + [0.0] * 25 + [0.5] * 11 + [0.0] * 59
+    assert _settle(e) == pytest.approx(41 * h, rel=1e-15)
+    m = metrics_from_trace(np.asarray(e), np.zeros(len(e)), h).run(0)
+    assert m.ct_loose_s == pytest.approx(5 * h)  # CT is the first convergence, before the step
+    # the band is |e1| ≤ 1e-3° inclusive; exactly 10 samples at the end suffice, 9 do not
+    assert _settle([1.0] * 10 + [1e-3] * 10) == pytest.approx(10 * h)
+    assert _settle([1.0] * 11 + [1e-3] * 9) is None
+    assert _settle([0.0] * 50 + [2e-3]) is None  # outside at the end
+    assert _settle([0.0] * 50) == 0.0
+
+
+def test_settle_in_a_batch_and_for_a_run_that_left_the_envelope():
+    h = 1e-3
+    acc = MetricAccumulator(3, h)
+    for k in range(40):
+        e = np.array([1.0 if k < 20 else 0.0, 0.0, 1.0 if k < 5 else 0.0])
+        acc.add(e, np.zeros(3), active=np.array([True, True, k < 30]))
+    m = acc.result()
+    assert m.run(0).settle_s == pytest.approx(20 * h)
+    assert m.run(1).settle_s == 0.0
+    assert m.run(2).settle_s is None  # it left the envelope at sample 30: nothing to settle
+    assert m.run(2).to_dict()["settle_1e-3_s"] is None

@@ -29,17 +29,25 @@ class Actuator:
         The lag is integrated exactly over dt, then the increment is rate-limited, then the
         position is clipped: the order of JSBSim's actuator (lag, rate limit, clip).
         """
-        step = np.asarray(command, float) - delta
+        scalar = isinstance(delta, float) and isinstance(command, float)
+        step = command - delta if scalar else np.asarray(command, float) - delta
         if self.bandwidth_rad_s is not None:
             step = step * (1.0 - math.exp(-self.bandwidth_rad_s * dt))
         if self.rate_limit_deg_s is not None:
-            step = np.clip(step, -self.rate_limit_deg_s * dt, self.rate_limit_deg_s * dt)
+            step = _clip(step, -self.rate_limit_deg_s * dt, self.rate_limit_deg_s * dt)
         return self.clip(delta + step)
 
     def clip(self, delta):
         if self.limit_deg is None:
             return delta
-        return np.clip(delta, -self.limit_deg, self.limit_deg)
+        return _clip(delta, -self.limit_deg, self.limit_deg)
+
+
+def _clip(x, lo: float, hi: float):
+    """np.clip, without NumPy for a Python float (clipping rounds nothing: identical results)."""
+    if isinstance(x, float):
+        return lo if x < lo else hi if x > hi else x
+    return np.clip(x, lo, hi)
 
 
 IDEAL = Actuator()

@@ -6,7 +6,8 @@
 in degrees (α, δ in deg, coefficients per deg as in §4.2, x2 in deg/s). S, L, Jz and the
 coefficients are read from the aircraft XML (:mod:`asv_jsbsim.vehicle`); q̄ = ½ρV² from the
 1976 standard atmosphere at the flight condition. Perturbations (coefficient, density and
-inertia scales, Δ2, vertical gust) are per-run arrays. The plant is integrated with classical
+inertia scales, Δ2, vertical gust) are per-run arrays (Python floats for a single run, the fast
+path of the closed loop). The plant is integrated with classical
 RK4 over ``substeps`` sub-intervals of each controller period, the elevator command held (ZOH).
 
 Operating point: the paper starts at α = 0 with u = δ (``alpha_op_deg = delta_op_deg = 0``).
@@ -95,33 +96,40 @@ class ReducedPitchModel:
         self.reset()
 
     # -- Plant interface -------------------------------------------------------------------
+    def _per_run(self, value):
+        """``value`` as one entry per run: an array of shape (n_runs,), or a Python float for
+        a single run (then the whole model runs on floats: same IEEE operations in the same
+        order, so bit-identical to that run inside a batch, and ~10× faster than NumPy)."""
+        a = np.broadcast_to(np.asarray(value, float), (self.n_runs,)).copy()
+        return float(a[0]) if self.n_runs == 1 else a
+
     def reset(self) -> Sample:
-        n = self.n_runs
-        self.p = {k: np.broadcast_to(np.asarray(v, float), (n,)).copy()
-                  for k, v in self._nominal.items()}
+        self.p = {k: self._per_run(v) for k, v in self._nominal.items()}
         self.t = 0.0
-        self.x1 = np.full(n, 0.0) + self._initial[0]
-        self.x2 = np.full(n, 0.0) + self._initial[1]
-        self.delta = np.zeros(n)  # actuator output, deviation from delta_op
+        self.x1 = self._per_run(0.0 + np.asarray(self._initial[0], float))
+        self.x2 = self._per_run(0.0 + np.asarray(self._initial[1], float))
+        self.delta = self._per_run(0.0)  # actuator output, deviation from delta_op
         self._refresh()
         return self._sample(self.delta)
 
     def set_perturbation(self, name: str, value) -> None:
         check_perturbation(name)
-        self.p[name] = np.broadcast_to(np.asarray(value, float), (self.n_runs,)).copy()
+        self.p[name] = self._per_run(value)
         self._refresh()
 
     def _refresh(self) -> None:
         """Terms that change only with the perturbations, computed once, not per RK4 stage."""
         p = self.p
-        self._gust_deg = np.degrees(np.arctan2(p["gust_vertical_mps"], self.condition.speed_mps))
+        # NumPy's arctan2 for a single run too (math.atan2 may differ in the last bit)
+        self._gust_deg = self._per_run(
+            np.degrees(np.arctan2(p["gust_vertical_mps"], self.condition.speed_mps)))
         self._k_true = self.K * p["rho_scale"] / p["jz_scale"]
         self._b_true = self._k_true * self.vehicle.m_delta * p["m_delta_scale"]
 
     def step(self, u) -> Sample:
-        u = np.broadcast_to(np.asarray(u, float), (self.n_runs,))
+        u = self._per_run(u) if type(u) is not float else u
         dt = self.h / self.substeps
-        applied = np.zeros(self.n_runs)
+        applied = self._per_run(0.0)
         for _ in range(self.substeps):
             self._advance_actuator(u, dt)
             applied += self.delta
@@ -181,9 +189,12 @@ class ReducedPitchModel:
     def _sample(self, applied) -> Sample:
         # the f that z3 estimates: ẋ2 − b0·u (eqs. 3–4 with the controller's nominal b0)
         f = self._accel(self.x1, self.delta) - self.b0 * self.delta
+        def own(x):  # the sample must not alias the state arrays
+            return x if isinstance(x, float) else x.copy()
+
         return Sample(
-            t=self.t, theta=self.x1.copy(), q=self.x2.copy(), alpha=self.alpha(self.x1),
-            u_applied=applied.copy(),
+            t=self.t, theta=own(self.x1), q=own(self.x2), alpha=self.alpha(self.x1),
+            u_applied=own(applied),
             extras={"f_true": f, "elevator_deg": self.delta_op + self.delta},
         )
 

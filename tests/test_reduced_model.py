@@ -85,7 +85,7 @@ def test_double_integrator_motion_is_exact_and_b_from_eq4(vehicle_factory, case1
     t = np.arange(n + 1) * h
     np.testing.assert_allclose(q, b * u * t, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(theta, 0.5 * b * u * t * t, rtol=1e-12, atol=1e-15)
-    assert plant.b_true()[0] == pytest.approx(b, rel=1e-14)
+    assert float(plant.b_true()) == pytest.approx(b, rel=1e-14)
     assert plant.b0 == pytest.approx(gain_k(v, case1_condition) * v.m_delta, rel=1e-14)
 
 
@@ -108,7 +108,7 @@ def test_perturbation_scales_change_f_as_eq4(stub_vehicle, case1_condition):
         s = plant.reset()
         # at reset δ = 0, so f_true = ẋ2 = f of eq. (4)
         expected = eq4_f(stub_vehicle, case1_condition, alpha, scales)
-        assert s.extras["f_true"][0] == pytest.approx(expected, rel=1e-13, abs=1e-13)
+        assert float(s.extras["f_true"]) == pytest.approx(expected, rel=1e-13, abs=1e-13)
         assert plant.total_disturbance_true(np.array([alpha]))[0] == pytest.approx(
             expected, rel=1e-13, abs=1e-13)
     # ρ scale multiplies q̄ and the Jz scale divides: ratios of f (Δ = 0) are exact
@@ -118,9 +118,9 @@ def test_perturbation_scales_change_f_as_eq4(stub_vehicle, case1_condition):
     for name, value, ratio in (("rho_scale", 1.05, 1.05), ("jz_scale", 1.2, 1 / 1.2)):
         p = ReducedPitchModel(stub_vehicle, case1_condition, theta0_deg=2.0,
                               perturbations=base | {name: value})
-        assert p.reset().extras["f_true"][0] == pytest.approx(
-            f_nom.extras["f_true"][0] * ratio, rel=1e-14)
-        assert p.b_true()[0] == pytest.approx(p.b0 * ratio, rel=1e-14)
+        assert float(p.reset().extras["f_true"]) == pytest.approx(
+            float(f_nom.extras["f_true"]) * ratio, rel=1e-14)
+        assert float(p.b_true()) == pytest.approx(p.b0 * ratio, rel=1e-14)
         assert p.b0 == nominal.b0  # the controller's b0 stays nominal
 
 
@@ -130,7 +130,8 @@ def test_qdot_disturbance_adds_exactly_delta2(stub_vehicle, vehicle_factory, cas
         f1 = ReducedPitchModel(stub_vehicle, case1_condition, theta0_deg=alpha,
                                perturbations={"qdot_disturbance_deg_s2": 0.1}).reset()
         # |f| ~ 60 deg/s² here: the difference is exact to rounding of f (~1e-14)
-        assert f1.extras["f_true"][0] - f0.extras["f_true"][0] == pytest.approx(0.1, abs=1e-12)
+        df = float(f1.extras["f_true"]) - float(f0.extras["f_true"])
+        assert df == pytest.approx(0.1, abs=1e-12)
     # on the double integrator Δ2 alone moves the vehicle as ẍ1 = Δ2 (exact polynomial)
     v = vehicle_factory(m0=0.0, m_alpha=0.0, m_alpha2=0.0)
     plant = ReducedPitchModel(v, case1_condition)
@@ -138,9 +139,9 @@ def test_qdot_disturbance_adds_exactly_delta2(stub_vehicle, vehicle_factory, cas
     assert np.all(theta == 0.0)
     plant.set_perturbation("qdot_disturbance_deg_s2", 0.1)  # from now on (t = 0.1 s)
     s = plant.step(0.0)
-    assert s.q[0] == pytest.approx(0.1 * plant.h, rel=1e-12)
-    assert s.theta[0] == pytest.approx(0.05 * plant.h**2, rel=1e-12)
-    assert s.extras["f_true"][0] == pytest.approx(0.1, rel=1e-15)
+    assert float(s.q) == pytest.approx(0.1 * plant.h, rel=1e-12)
+    assert float(s.theta) == pytest.approx(0.05 * plant.h**2, rel=1e-12)
+    assert float(s.extras["f_true"]) == pytest.approx(0.1, rel=1e-15)
 
 
 def test_gust_raises_alpha_by_atan_w_over_v(stub_vehicle, case1_condition):
@@ -149,15 +150,15 @@ def test_gust_raises_alpha_by_atan_w_over_v(stub_vehicle, case1_condition):
     plant = ReducedPitchModel(stub_vehicle, case1_condition,
                               perturbations={"gust_vertical_mps": w})
     s = plant.reset()
-    assert s.alpha[0] == pytest.approx(gust, rel=1e-14)
-    assert s.theta[0] == 0.0  # the pitch angle is not changed, only α
+    assert float(s.alpha) == pytest.approx(gust, rel=1e-14)
+    assert float(s.theta) == 0.0  # the pitch angle is not changed, only α
     # the moment follows α: f(x1 = 0, gust) = f(x1 = α_gust, no gust)
     ref = ReducedPitchModel(stub_vehicle, case1_condition, theta0_deg=gust).reset()
-    assert s.extras["f_true"][0] == pytest.approx(ref.extras["f_true"][0], rel=1e-13)
+    assert float(s.extras["f_true"]) == pytest.approx(float(ref.extras["f_true"]), rel=1e-13)
     # a downdraft lowers it
     down = ReducedPitchModel(stub_vehicle, case1_condition,
                              perturbations={"gust_vertical_mps": -w}).reset()
-    assert down.alpha[0] == pytest.approx(-gust, rel=1e-14)
+    assert float(down.alpha) == pytest.approx(-gust, rel=1e-14)
 
 
 def test_f_true_is_qdot_minus_b0_u_by_finite_differences(stub_vehicle, case1_condition):
@@ -177,7 +178,7 @@ def test_f_true_is_qdot_minus_b0_u_by_finite_differences(stub_vehicle, case1_con
         # ≈ 6.5e-6·max|ẋ2| at h = 1 ms (measured 6.5e-6); allow 1.5e-5
         assert errs[h] <= 1.5e-5 * np.max(np.abs(ref)) * (h / 1e-3) ** 2
         # using the true b instead of b0 would be off by (b − b0)·u = 0.2·|b0|·0.3 ≈ 3 deg/s²
-        assert abs((plant.b_true()[0] - plant.b0) * u) > 1e4 * errs[h]
+        assert abs((float(plant.b_true()) - plant.b0) * u) > 1e4 * errs[h]
     assert errs[5e-4] <= errs[1e-3] / 3.0  # second order (ratio 4 expected)
 
 
@@ -238,7 +239,7 @@ def test_per_run_perturbations_broadcast(stub_vehicle, case1_condition):
     for i, s in enumerate((0.8, 1.0, 1.2)):
         single = ReducedPitchModel(stub_vehicle, case1_condition, theta0_deg=1.0,
                                    perturbations={"m_alpha_scale": s}).reset()
-        assert f[i] == single.extras["f_true"][0]
+        assert f[i] == float(single.extras["f_true"])
 
 
 def test_about_trim_is_an_equilibrium(stub_vehicle, case1_condition):
@@ -251,10 +252,31 @@ def test_about_trim_is_an_equilibrium(stub_vehicle, case1_condition):
     # the moment balances to rounding (|f| ≈ 170 deg/s² cancels to ~1e-13): stays put
     assert np.max(np.abs(theta)) < 1e-12 and np.max(np.abs(q)) < 1e-10
     assert elev[-1] == pytest.approx(d, rel=1e-15)
-    assert plant.reset().alpha[0] == alpha
+    assert float(plant.reset().alpha) == alpha
 
 
 @pytest.mark.parametrize("kwargs", [{"h": 0.0}, {"substeps": 0}, {"n_runs": 0}])
 def test_invalid_construction(stub_vehicle, case1_condition, kwargs):
     with pytest.raises(ValueError):
         ReducedPitchModel(stub_vehicle, case1_condition, **kwargs)
+
+
+def test_a_single_run_is_plain_floats_and_equals_its_batch_column(stub_vehicle, case1_condition):
+    """n_runs = 1 runs on Python floats (the fast path); each step equals the same run inside a
+    batch to the bit, with a rate-limited, lagging, clipped fin and a gust."""
+    from asv_jsbsim.actuator import Actuator
+
+    fin = Actuator(bandwidth_rad_s=150.0, rate_limit_deg_s=60.0, limit_deg=1.0)
+    pert = {"gust_vertical_mps": 3.0, "m_alpha_scale": 1.1}
+    one = ReducedPitchModel(stub_vehicle, case1_condition, actuator=fin, perturbations=pert)
+    many = ReducedPitchModel(stub_vehicle, case1_condition, actuator=fin, n_runs=3,
+                             perturbations={**pert, "m_alpha_scale": [0.9, 1.1, 1.3]})
+    s1, sn = one.reset(), many.reset()
+    assert isinstance(s1.theta, float) and isinstance(s1.extras["f_true"], float)
+    for k in range(300):
+        u = 3.0 * math.sin(0.05 * k)  # saturates the 1° fin and its 60 deg/s rate
+        s1, sn = one.step(u), many.step(np.full(3, u))
+        for a, b in ((s1.theta, sn.theta), (s1.q, sn.q), (s1.alpha, sn.alpha),
+                     (s1.u_applied, sn.u_applied), (s1.extras["f_true"], sn.extras["f_true"])):
+            assert type(a) is float and a == b[1], k
+    assert abs(s1.extras["elevator_deg"]) <= 1.0

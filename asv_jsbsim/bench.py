@@ -555,17 +555,17 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     from .simulation import simulate
 
     _quiet()
-    dur = cfg.telemetry_duration_s
     plant = JSBSimPlant()
     cmd = Step(amplitude_deg=1.0)
-    off, on, sizes, setup, close = [], [], [], [], []
-    with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp:
-        for rep in range(cfg.telemetry_repeats):
-            _say(progress, f"telemetry: repeat {rep + 1}/{cfg.telemetry_repeats}")
+
+    def measure(dur: float, repeats: int, tmp: str) -> dict:
+        off, on, sizes, setup, close = [], [], [], [], []
+        for rep in range(repeats):
+            _say(progress, f"telemetry: {dur:g} s runs, repeat {rep + 1}/{repeats}")
             t0 = _now()
             simulate(plant, _controller("ladrc_ppc", plant.b0, plant.h), cmd, dur, record=True)
             off.append(_now() - t0)
-            path = Path(tmp) / f"bench{rep}.rrd"
+            path = Path(tmp) / f"bench{dur:g}-{rep}.rrd"
             t0 = _now()
             tel = Telemetry(f"save={path}", recording_name="bench")
             t1 = _now()
@@ -578,13 +578,25 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
             setup.append(t1 - t0)
             close.append(t3 - t2)
             sizes.append(path.stat().st_size if path.exists() else None)
+        return {"duration_s": dur, "samples": round(dur / plant.h), "off_s": _best(off),
+                "on_s": _best(on), "on_create_s": _best(setup), "on_close_s": _best(close),
+                "rrd_bytes": sizes[-1], "ratio": _best(on) / _best(off)}
+
+    dur = cfg.telemetry_duration_s
+    with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp:
+        short = measure(dur, cfg.telemetry_repeats, tmp)
+        long = measure(5 * dur, max(1, cfg.telemetry_repeats - 1), tmp)
+    # extra wall time = fixed (open + close the recording) + per sample (encode and send)
+    extra_s, extra_l = short["on_s"] - short["off_s"], long["on_s"] - long["off_s"]
+    per_sample = (extra_l - extra_s) / (long["samples"] - short["samples"])
     return {
         "plant": "jsbsim", "controller": "ladrc_ppc", "duration_s": dur,
-        "samples": round(dur / plant.h), "repeats": cfg.telemetry_repeats,
-        "sink": "save (.rrd file)", "off_s": _best(off), "on_s": _best(on),
-        "on_create_s": _best(setup), "on_close_s": _best(close),
-        "rrd_bytes": sizes[-1],
-        "telemetry_overhead_ratio": _best(on) / _best(off),
+        "samples": short["samples"], "repeats": cfg.telemetry_repeats,
+        "sink": "save (.rrd file)", "off_s": short["off_s"], "on_s": short["on_s"],
+        "on_create_s": short["on_create_s"], "on_close_s": short["on_close_s"],
+        "rrd_bytes": short["rrd_bytes"], "long_run": long,
+        "fixed_s": extra_s - per_sample * short["samples"], "per_sample_us": per_sample * 1e6,
+        "telemetry_overhead_ratio": short["ratio"],
     }
 
 
@@ -902,6 +914,10 @@ def _fmt_telemetry(s: dict) -> str:
         f"  off {s['off_s']:.3f} s, on {s['on_s']:.3f} s (of which Telemetry() "
         f"{s['on_create_s']:.3f} s and close() {s['on_close_s']:.3f} s), ratio "
         f"{s['telemetry_overhead_ratio']:.3f}; .rrd {_f(s['rrd_bytes'], '.3g')} bytes",
+        f"  a {s['long_run']['duration_s']:g} s run: off {s['long_run']['off_s']:.3f} s, on "
+        f"{s['long_run']['on_s']:.3f} s, ratio {s['long_run']['ratio']:.3f}",
+        f"  extra wall time = {s['fixed_s'] * 1e3:.1f} ms fixed (open, blueprint, close) + "
+        f"{s['per_sample_us']:.2f} us per sample (Rerun encoding ~25 series)",
     ])
 
 

@@ -48,8 +48,10 @@ DEFAULT_CHUNK = 1000
 #: removing a dispersion leaves the other parameters' samples unchanged.
 DISPERSION_ORDER: tuple[str, ...] = (*PERTURBATIONS, "command_scale")
 #: Table 3's indexes (summary.json keys per controller).
-STAT_KEYS = ("ct_s", "av_deg", "acc_deg2_s")
-LABELS = {"ct_s": "CT t_c [s]", "av_deg": "AV μe [deg]", "acc_deg2_s": "ACC Q [deg²·s]"}
+#: Table 3's indexes, plus CT at 1e-3° (ours): on JSBSim the 1e-6° CT is never reached.
+STAT_KEYS = ("ct_s", "ct_1e-3_s", "av_deg", "acc_deg2_s")
+LABELS = {"ct_s": "CT t_c [s]", "ct_1e-3_s": "CT at 1e-3 deg [s]", "av_deg": "AV μe [deg]",
+          "acc_deg2_s": "ACC Q [deg²·s]"}
 _U_OFFSET = 2.0**-54  # rng.random() is k·2⁻⁵³ in [0, 1); + 2⁻⁵⁴ puts u strictly inside (0, 1)
 
 Row = dict[str, Any]
@@ -596,8 +598,8 @@ def table3(summary: dict, controllers: Sequence[str], *, markdown: bool = False)
     rows = []
     for k in STAT_KEYS:
         for stat, sym in (("mean", "μ"), ("std", "σ")):
-            rows.append([f"{LABELS[k]} {sym}", _fmt(TABLE3["ladrc"][k][stat]),
-                         _fmt(TABLE3["ladrc_ppc"][k][stat]),
+            paper = [TABLE3[c].get(k, {}).get(stat) for c in ("ladrc", "ladrc_ppc")]
+            rows.append([f"{LABELS[k]} {sym}", *(_fmt(x) for x in paper),
                          *(_fmt(summary[n][k][stat]) for n in controllers)])
     rows.append(["runs ok / CT converged", "1000", "1000",
                  *(f"{summary[n]['av_deg']['n']} / {summary[n]['ct_s']['n']}"
@@ -670,7 +672,7 @@ def plot_histograms(summary: dict, rows: Sequence[Row], out: str | Path,
             if x:
                 ax.hist(x, bins=40, color="tab:blue", alpha=0.8)
                 ax.axvline(summary[name][k]["mean"], color="k", label="ours μ")
-            if name in TABLE3:
+            if k in TABLE3.get(name, {}):
                 ax.axvline(TABLE3[name][k]["mean"], color="tab:red", ls="--", label="paper μ")
             ax.set_title(f"{name}: {LABELS[k]} (n = {len(x)})", fontsize=9)
             ax.set_ylabel("runs")

@@ -300,10 +300,10 @@ def test_cli_study_interrupt_resume_and_summary(tmp_path: Path, capsys, monkeypa
     assert list(full) == ["runs", "failed", "seed", "plant", "ladrc", "ladrc_ppc"]
     assert (full["runs"], full["failed"], full["seed"], full["plant"]) == (6, 0, 11, "reduced")
     for name in ("ladrc", "ladrc_ppc"):
-        assert list(full[name]) == ["ct_s", "av_deg", "acc_deg2_s"]
+        assert list(full[name]) == ["ct_s", "ct_1e-3_s", "av_deg", "acc_deg2_s"]
         for stats in full[name].values():
             assert {"mean", "std", "n", "p5", "p50", "p95", "max", "worst_run"} <= set(stats)
-    for k in ("ct_s", "av_deg", "acc_deg2_s"):
+    for k in ("ct_s", "ct_1e-3_s", "av_deg", "acc_deg2_s"):
         assert (tmp_path / "full" / f"mc_{k}.png").stat().st_size > 1000
     assert "Table 3" in (tmp_path / "full" / "summary.md").read_text()
 

@@ -45,6 +45,10 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
         rows.append(["funnel violated [s]"] + [
             fmt(metrics[n].get("funnel_violation_time_s"), 3)
             if "max_e_over_rho" in metrics[n] else "—" for n in names])
+        rows.append(["λ clamped / funnel yielded [samples]"] + [
+            f"{metrics[n].get('lambda_clamp_samples', 0)} / "
+            f"{metrics[n].get('funnel_yield_samples', 0)}"
+            if "max_e_over_rho" in metrics[n] else "—" for n in names])
     rows.append(["status"] + [metrics[n].get("status", "ok") for n in names])
     table = _grid(["index", *names], rows, markdown)
     return f"{title}\n{table}" if title else table

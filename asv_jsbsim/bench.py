@@ -251,10 +251,13 @@ def _mem_total_mb() -> float | None:
 
 
 # -- 1. loop overhead -------------------------------------------------------------------------
-def _controller(name: str, b0: float, h: float):
+def _controller(name: str, plant):
+    """The shipped defaults, with the plant's b0 and fin limits (as ``run`` builds them)."""
     from .controllers import LADRC, LADRCPPC
 
-    return LADRC(b0=b0, h=h, name=name) if name == "ladrc" else LADRCPPC(b0=b0, h=h, name=name)
+    if name == "ladrc":
+        return LADRC(b0=plant.b0, h=plant.h, name=name)
+    return LADRCPPC(b0=plant.b0, h=plant.h, name=name, limits=plant.actuator_limits())
 
 
 def _time_reset(plant) -> Timing:
@@ -349,13 +352,13 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
         for case in cases:
             name, rec, k = case
             p = plants[k]
-            ctrl = _controller(name, p.b0, p.h)
+            ctrl = _controller(name, p)
             p.step(0.0)  # so that simulate()'s reset rebuilds, as the subtracted reset did
             t0, c0 = _now(), _cpu()
             res = simulate(p, ctrl, cmd, dur, record=rec)
             times[case].append((_now() - t0, _cpu() - c0))
             status.update(res.status)
-        inner = _instrumented_run(p1, _controller("ladrc_ppc", p1.b0, p1.h), cmd, dur)
+        inner = _instrumented_run(p1, _controller("ladrc_ppc", p1), cmd, dur)
         for key, val in inner.items():
             if val is not None:
                 parts.setdefault(key, []).append(val)
@@ -416,7 +419,7 @@ def bench_reduced(cfg: BenchConfig = FULL, progress: Progress | None = None) -> 
     for n in cfg.reduced_ns:
         _say(progress, f"reduced: throughput N = {n}")
         p = build_plant(sc, "reduced", n_runs=n)
-        ctrl = build_controller("ladrc_ppc", sc.controllers["ladrc_ppc"], p.b0, h)
+        ctrl = build_controller("ladrc_ppc", sc.controllers["ladrc_ppc"], p, h)
         ts = []
         for _ in range(cfg.reduced_repeats):
             t0 = _now()
@@ -563,13 +566,13 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
         for rep in range(repeats):
             _say(progress, f"telemetry: {dur:g} s runs, repeat {rep + 1}/{repeats}")
             t0 = _now()
-            simulate(plant, _controller("ladrc_ppc", plant.b0, plant.h), cmd, dur, record=True)
+            simulate(plant, _controller("ladrc_ppc", plant), cmd, dur, record=True)
             off.append(_now() - t0)
             path = Path(tmp) / f"bench{dur:g}-{rep}.rrd"
             t0 = _now()
             tel = Telemetry(f"save={path}", recording_name="bench")
             t1 = _now()
-            simulate(plant, _controller("ladrc_ppc", plant.b0, plant.h), cmd, dur, record=True,
+            simulate(plant, _controller("ladrc_ppc", plant), cmd, dur, record=True,
                      observers=[tel.observer("ladrc_ppc")])
             t2 = _now()
             tel.close()

@@ -17,6 +17,7 @@ Gains follow the bandwidth parametrisation: kd = 2ωc and kp from ``kp_rule``:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -25,6 +26,7 @@ import numpy as np
 
 from .funnel import DEFAULT_CLAMP_MARGIN, clamp_normalised_error, inverse_transform, ppf
 from .leso import LESO, Discretisation
+from .plant import ActuatorLimits
 
 KpRule = Literal["wc2", "printed"]
 
@@ -95,13 +97,12 @@ class LADRCPPC(LADRC):
     counted in ``clamp_count``. ``restart_on_step``: when the command jumps by more than
     ``step_threshold`` (deg) the funnel restarts at the jump (the paper's funnel is defined for
     one constant command from t = 0). ``widen_rho0``: instead of rejecting an initial error
-    outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``. ``yield_on_saturation``:
-    while the fin has missed the command by more than ``saturation_tol_deg``, in one direction,
-    for ``saturation_samples`` samples in a row (a position or rate limit; lag and sensor noise
-    do not persist like that) and |λ| > ``yield_lambda``,
-    the funnel restarts at the current error (``_maybe_yield``); samples counted in
-    ``yield_count``. Not in the paper: without it a saturated fin meets an unbounded barrier
-    gain.
+    outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``. ``yield_on_saturation``
+    (not in the paper): while the commands exceed the fin's ``limits`` (travel or slew rate,
+    :class:`~asv_jsbsim.plant.ActuatorLimits` in u coordinates, from the plant) for
+    ``saturation_samples`` samples in a row and |λ| > ``yield_lambda``, the funnel restarts at
+    the current error (``_maybe_yield``); counted in ``yield_count``. Without it a saturated
+    fin meets an unbounded barrier gain. Without ``limits`` nothing is known to saturate.
     """
 
     rho0: float = 1.5
@@ -114,8 +115,8 @@ class LADRCPPC(LADRC):
     widen_rho0: bool = False
     yield_on_saturation: bool = True
     yield_lambda: float = 0.9
-    saturation_tol_deg: float = 0.1
-    saturation_samples: int = 5
+    saturation_samples: int = 1
+    limits: ActuatorLimits | None = None
     name: str = "ladrc_ppc"
     rho0_used: object = field(default=None, init=False)
 
@@ -127,8 +128,6 @@ class LADRCPPC(LADRC):
             raise ValueError("clamp_margin must be in (0, 1)")
         if not 0 < self.yield_lambda < 1 - self.clamp_margin:
             raise ValueError("yield_lambda must be in (0, 1 - clamp_margin)")
-        if not self.saturation_tol_deg > 0:
-            raise ValueError("saturation_tol_deg must be > 0")
         if not (isinstance(self.saturation_samples, int) and self.saturation_samples >= 1):
             raise ValueError("saturation_samples must be an integer >= 1")
         if self.kp_rule == "printed":
@@ -144,7 +143,7 @@ class LADRCPPC(LADRC):
         self._r_prev = r0
         self.clamp_count = np.zeros(np.shape(e0), dtype=int) if np.ndim(e0) else 0
         self.yield_count = 0 * self.clamp_count
-        self._u_prev = 0.0 * e0
+        self._u_prev = self._u_prev2 = 0.0 * e0
         self._sat_run = 0 * self.clamp_count
         self.rho = self._rho0
         self.lam = (r0 - y0) / self._rho0
@@ -169,25 +168,25 @@ class LADRCPPC(LADRC):
         self._r_prev = r
         rho = ppf(t - self._t_funnel, self._rho0, self.rho_inf, self.kappa)
         lam_raw = (r - z1) / rho
-        if self.yield_on_saturation:
-            rho, lam_raw = self._maybe_yield(t, r, z1, rho, lam_raw, u_applied)
+        if self.yield_on_saturation and self.limits is not None:
+            rho, lam_raw = self._maybe_yield(t, r, z1, rho, lam_raw)
         lam, clamped = clamp_normalised_error(lam_raw, self.clamp_margin)
         self.clamp_count = self.clamp_count + clamped
         self.rho, self.lam = rho, lam_raw
         eps = inverse_transform(lam)
         u = (self.kp * eps - self.kd * z2 - z3) / self.b0
-        self._u_prev = u
+        self._u_prev, self._u_prev2 = u, self._u_prev
         return u
 
-    def _maybe_yield(self, t, r, z1, rho, lam, u_applied):
-        """Anti-windup of the funnel: while the fin does not deliver the last command (position
-        or rate limit) and |λ| > ``yield_lambda``, restart the funnel at ρ0' = |x1c − z1|/λ_y.
+    def _maybe_yield(self, t, r, z1, rho, lam):
+        """Anti-windup of the funnel: while the fin cannot deliver the commands (travel or rate
+        limit) and |λ| > ``yield_lambda``, restart the funnel at ρ0' = |x1c − z1|/λ_y.
 
         Without it, the barrier gain kp/(ρ(1 − λ²)) grows without bound at the edge the
         saturated fin cannot hold, and with a rate-limited fin the loop falls into a bang-bang
         limit cycle (measured on JSBSim). The funnel then decays again from ρ0' at κ.
         """
-        saturated = self._saturation(self._u_prev - u_applied)
+        saturated = self._saturation()
         if isinstance(lam, float):
             if not (saturated and abs(lam) > self.yield_lambda):
                 return rho, lam
@@ -203,24 +202,24 @@ class LADRCPPC(LADRC):
         return (np.where(mask, self._rho0, rho),
                 np.where(mask, np.copysign(self.yield_lambda, lam), lam))
 
-    def _saturation(self, shortfall):
-        """True where the fin has missed the command by > ``saturation_tol_deg``, in the same
-        direction, for ``saturation_samples`` samples in a row (a limit, not lag or noise)."""
-        tol, n = self.saturation_tol_deg, self.saturation_samples
-        if isinstance(shortfall, float):
-            run = self._sat_run
-            if shortfall > tol:
-                run = run + 1 if run > 0 else 1
-            elif shortfall < -tol:
-                run = run - 1 if run < 0 else -1
-            else:
-                run = 0
-            self._sat_run = run
-            return abs(run) >= n
-        run = np.asarray(self._sat_run)
-        self._sat_run = np.where(shortfall > tol, np.maximum(run, 0) + 1,
-                                 np.where(shortfall < -tol, np.minimum(run, 0) - 1, 0))
-        return np.abs(self._sat_run) >= n
+    def _saturation(self):
+        """True where the last ``saturation_samples`` commands were each beyond the fin's travel
+        or moved faster than its slew rate: the fin could not deliver them (a lag alone is not
+        saturation). Uses the commands only, so the plant's latency does not matter."""
+        lim, u, du = self.limits, self._u_prev, self._u_prev - self._u_prev2
+        scalar = isinstance(u, float)
+        beyond = False if scalar else np.zeros(np.shape(u), dtype=bool)
+        if lim.u_min is not None:
+            beyond = beyond | (u < lim.u_min)
+        if lim.u_max is not None:
+            beyond = beyond | (u > lim.u_max)
+        if lim.rate_deg_s is not None:
+            beyond = beyond | (abs(du) > lim.rate_deg_s * self.h * (1 + 1e-9))
+        if scalar:
+            self._sat_run = self._sat_run + 1 if beyond else 0
+            return self._sat_run >= self.saturation_samples
+        self._sat_run = np.where(beyond, self._sat_run + 1, 0)
+        return self._sat_run >= self.saturation_samples
 
     def _maybe_restart(self, t, r, z1) -> None:
         jump = abs(r - self._r_prev)
@@ -247,5 +246,5 @@ class LADRCPPC(LADRC):
                 "kappa": self.kappa, "kp_rule": self.kp_rule, "clamp_margin": self.clamp_margin,
                 "restart_on_step": self.restart_on_step, "widen_rho0": self.widen_rho0,
                 "yield_on_saturation": self.yield_on_saturation,
-                "yield_lambda": self.yield_lambda, "saturation_tol_deg": self.saturation_tol_deg,
-                "saturation_samples": self.saturation_samples}
+                "yield_lambda": self.yield_lambda, "saturation_samples": self.saturation_samples,
+                "limits": None if self.limits is None else dataclasses.asdict(self.limits)}

@@ -16,7 +16,7 @@ that actually drove each frame of the interval just simulated (JSBSim's own
 from __future__ import annotations
 
 from .fdm import Properties, create_fdm, set_cruise_ic, trim
-from .plant import PERTURBATIONS, Sample, check_perturbation
+from .plant import PERTURBATIONS, ActuatorLimits, Sample, check_perturbation
 from .reduced_model import DEG, FlightCondition
 from .vehicle import load_vehicle
 
@@ -175,6 +175,15 @@ class JSBSimPlant:
             "gamma_deg": g["gamma"](), "phi_deg": g["phi"](), "psi_deg": g["psi"](),
             "theta_abs_deg": theta + self.theta_op,
         }
+
+    def actuator_limits(self) -> ActuatorLimits:
+        """The fin's travel and rate as JSBSim has them now (overrides and ablations included),
+        relative to the trim elevator."""
+        node = self.props.node
+        lim = node("fcs/elevator-limit-deg").get_double_value()
+        ideal = self.fdm["asv/ablation/ideal-actuator"] != 0.0
+        rate = None if ideal else node("fcs/elevator-rate-limit-deg_sec").get_double_value()
+        return ActuatorLimits(-lim - self.delta_op, lim - self.delta_op, rate)
 
     def describe(self) -> dict:
         v, tp = self.vehicle, self.trim_point

@@ -233,7 +233,7 @@ def simulate_runs(sc: Scenario, plant: str, controller: str, specs: Sequence[Run
     if sensed:
         p = RunSeededSensor(p, sc.sensor, [s.seed for s in specs],
                             round(sc.duration_s / sc.sample_period_s) + 1)
-    ctrl = build_controller(controller, sc.controllers[controller], p.b0, sc.sample_period_s)
+    ctrl = build_controller(controller, sc.controllers[controller], p, sc.sample_period_s)
     command: Any = sc.command
     if any("command_scale" in s.params for s in specs):
         command = _ScaledCommand(sc.command, np.array(

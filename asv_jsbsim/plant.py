@@ -48,6 +48,20 @@ class Sample:
 
 
 @dataclass(frozen=True)
+class ActuatorLimits:
+    """What the fin can deliver, in the controller's u (deviation from the operating point).
+
+    ``u_min``/``u_max``: the travel (deg), None = unlimited; ``rate_deg_s``: the slew rate,
+    None = unlimited. A plant reports them (``Plant.actuator_limits``) so that LADRC-PPC can
+    tell a saturating command from one the fin merely lags.
+    """
+
+    u_min: float | None = None
+    u_max: float | None = None
+    rate_deg_s: float | None = None
+
+
+@dataclass(frozen=True)
 class Envelope:
     """Sane flight envelope: a run that leaves it (or turns non-finite) has diverged.
 
@@ -104,6 +118,10 @@ class Plant(Protocol):
 
     def describe(self) -> dict:
         """Every parameter that defines this plant, for result files."""
+        ...
+
+    def actuator_limits(self) -> ActuatorLimits:
+        """The fin's travel and rate in u coordinates (may be unlimited)."""
         ...
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from .actuator import IDEAL, Actuator
 from .atmosphere import isa
-from .plant import PERTURBATIONS, Sample, check_perturbation
+from .plant import PERTURBATIONS, ActuatorLimits, Sample, check_perturbation
 from .vehicle import Vehicle
 
 DEG = 180.0 / math.pi
@@ -137,6 +137,13 @@ class ReducedPitchModel:
             self.t += dt
         self.t = round(self.t / self.h) * self.h
         return self._sample(applied / self.substeps)
+
+    def actuator_limits(self) -> ActuatorLimits:
+        """The actuator's travel (absolute, so shifted by the operating point) and rate."""
+        a, op = self.actuator, self.delta_op
+        lim = a.limit_deg
+        return ActuatorLimits(None if lim is None else -lim - op,
+                              None if lim is None else lim - op, a.rate_limit_deg_s)
 
     def describe(self) -> dict:
         v, c = self.vehicle, self.condition

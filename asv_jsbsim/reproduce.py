@@ -38,7 +38,7 @@ def sensitivity(sc: Scenario, controllers: Sequence[str] = ("ladrc", "ladrc_ppc"
         out = {}
         for name in controllers:
             plant = build_plant(sc, "reduced", n_runs=len(grid), perturbations={"jz_scale": jz})
-            ctrl = build_controller(name, sc.controllers[name], plant.b0, sc.sample_period_s)
+            ctrl = build_controller(name, sc.controllers[name], plant, sc.sample_period_s)
             n = round(horizon / sc.sample_period_s)
             cmd = np.outer(np.ones(n), amp)
             out[name] = simulate(plant, ctrl, cmd, horizon, record=False).metrics

@@ -97,7 +97,7 @@ def run_case(sc: Scenario, case: SensorCase, controller: str, *, runs: int = 8,
     n = runs if case.random and plant == "reduced" else 1
     sc = _with(sc, sensor=case.sensor.model_dump())
     p = build_plant(sc, plant, n_runs=n)
-    ctrl = build_controller(controller, sc.controllers[controller], p.b0, sc.sample_period_s)
+    ctrl = build_controller(controller, sc.controllers[controller], p, sc.sample_period_s)
     res = simulate(p, ctrl, sc.command, sc.duration_s, events=scenario_events(sc),
                    envelope=scenario_envelope(sc))
     m = res.metrics

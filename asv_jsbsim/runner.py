@@ -98,8 +98,17 @@ def build_plant(sc: Scenario, kind: str | None = None, *, n_runs: int = 1,
     return plant
 
 
-def build_controller(name: str, cfg: ControllerConfig, b0: float, h: float) -> LADRC:
-    """LADRC (eq. 51) or LADRC-PPC (eq. 19) from a scenario's controller table."""
+def build_controller(name: str, cfg: ControllerConfig, plant: Plant | float,
+                     h: float) -> LADRC:
+    """LADRC (eq. 51) or LADRC-PPC (eq. 19) from a scenario's controller table.
+
+    ``plant`` gives b0 (eq. 4) and the fin's limits (for LADRC-PPC's saturation yield); a bare
+    number is taken as b0 with no known limits.
+    """
+    if isinstance(plant, int | float):
+        b0, limits = float(plant), None
+    else:
+        b0, limits = plant.b0, plant.actuator_limits()
     common = {"b0": b0, "h": h, "omega_o": cfg.omega_o, "omega_c": cfg.omega_c,
               "discretisation": cfg.leso, "name": name}
     if cfg.kind == "ladrc":
@@ -108,8 +117,7 @@ def build_controller(name: str, cfg: ControllerConfig, b0: float, h: float) -> L
                     kp_rule=cfg.kp_rule, clamp_margin=cfg.clamp_margin,
                     restart_on_step=cfg.restart_on_step, widen_rho0=cfg.widen_rho0,
                     yield_on_saturation=cfg.yield_on_saturation, yield_lambda=cfg.yield_lambda,
-                    saturation_tol_deg=cfg.saturation_tol_deg,
-                    saturation_samples=cfg.saturation_samples)
+                    saturation_samples=cfg.saturation_samples, limits=limits)
 
 
 def scenario_events(sc: Scenario) -> list[Event]:
@@ -159,7 +167,7 @@ def run_scenario(
     out: dict[str, RunResult] = {}
     for name in names:
         p = build_plant(sc, kind)
-        ctrl = build_controller(name, sc.controllers[name], p.b0, sc.sample_period_s)
+        ctrl = build_controller(name, sc.controllers[name], p, sc.sample_period_s)
         obs = observers(name) if observers else ()
         prog = (lambda k, n, _name=name: progress(_name, k, n)) if progress else None
         res = simulate(p, ctrl, sc.command, sc.duration_s, events=scenario_events(sc),

@@ -101,7 +101,6 @@ class ControllerConfig(_Model):
     widen_rho0: bool = _PPC.widen_rho0
     yield_on_saturation: bool = _PPC.yield_on_saturation
     yield_lambda: Annotated[float, Field(gt=0, lt=0.999)] = _PPC.yield_lambda
-    saturation_tol_deg: Positive = _PPC.saturation_tol_deg
     saturation_samples: Annotated[int, Field(ge=1, le=10_000)] = _PPC.saturation_samples
 
     @model_validator(mode="after")

@@ -190,6 +190,9 @@ class InputDelay:
     def describe(self) -> dict:
         return self.plant.describe() | {"input_delay_samples": self.samples}
 
+    def actuator_limits(self):
+        return self.plant.actuator_limits()
+
 
 def _actuator(sc: Scenario, vehicle: Vehicle, ideal: bool) -> Actuator:
     """The configuration's elevator for the reduced model (JSBSim's ideal path keeps travel)."""
@@ -320,7 +323,7 @@ def run_pair(sc: Scenario, conf: Configuration, controller: str, *,
     h, events = sc.sample_period_s, scenario_events(sc)
 
     def run(plant: Plant, label: str) -> RunResult:
-        ctrl = build_controller(controller, cfg, plant.b0, h)
+        ctrl = build_controller(controller, cfg, plant, h)
         res = simulate(_sensed(sc, plant), ctrl, sc.command, sc.duration_s, events=events,
                        observers=observers(label) if observers else ())
         res.params["scenario"] = sc.name

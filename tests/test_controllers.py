@@ -15,6 +15,7 @@ import pytest
 
 from asv_jsbsim.commands import Piecewise, Step
 from asv_jsbsim.controllers import LADRC, LADRCPPC, WIDEN_MARGIN, FunnelError
+from asv_jsbsim.plant import ActuatorLimits
 from asv_jsbsim.reduced_model import ReducedPitchModel
 from asv_jsbsim.simulation import simulate
 
@@ -256,49 +257,71 @@ def test_restart_on_step_per_run_and_rejects_big_jump(stub_vehicle, case1_condit
         simulate(plant, LADRCPPC(plant.b0), big, 1.0)
 
 
+FIN = ActuatorLimits(u_min=-1.0, u_max=1.0, rate_deg_s=100.0)  # 0.1° per 1 ms sample
+
+
 def _yield_probe(**kw):
     """A PPC whose LESO sits at z = (0, 0, 0) and a 1° command: λ = 1/ρ(t)."""
-    ctl = LADRCPPC(-50.0, rho0=1.5, **({"saturation_samples": 1} | kw))
+    ctl = LADRCPPC(-50.0, rho0=1.5, **({"saturation_samples": 1, "limits": FIN} | kw))
     ctl.reset(0.0, 1.0, 0.0)
     return ctl
 
 
-def test_saturation_needs_a_persistent_one_sided_shortfall():
-    """Lag or noise makes the fin miss the command now and then, in either direction; a limit
-    makes it miss in one direction sample after sample."""
-    ctl = LADRCPPC(-50.0, saturation_samples=5, saturation_tol_deg=0.1)
+def _saturated(ctl, u_prev, u_prev2):
+    ctl._u_prev, ctl._u_prev2 = u_prev, u_prev2
+    return ctl._saturation()
+
+
+def test_saturation_is_a_command_the_fin_cannot_deliver_for_n_samples():
+    """Beyond the travel or faster than the slew rate, ``saturation_samples`` times in a row;
+    the fin's latency and lag do not enter (only the commands and the limits do)."""
+    ctl = LADRCPPC(-50.0, h=1e-3, saturation_samples=3, limits=FIN)
     ctl.reset(0.0, 0.0, 0.0)
-    assert [ctl._saturation(0.5) for _ in range(6)] == [False] * 4 + [True] * 2
-    assert not ctl._saturation(0.05)  # within tolerance: the count restarts
-    assert [ctl._saturation(x) for x in (0.5, -0.5) * 4] == [False] * 8  # alternating: never
-    batch = LADRCPPC(-50.0, saturation_samples=2)
+    assert not _saturated(ctl, 0.95, 0.9)  # inside the travel, 0.05° per sample: deliverable
+    assert [_saturated(ctl, 1.2, 1.2) for _ in range(4)] == [False, False, True, True]
+    assert not _saturated(ctl, 0.5, 0.45)  # back inside: the count restarts
+    assert [_saturated(ctl, 0.0, -0.2) for _ in range(3)] == [False, False, True]  # 200 deg/s
+    assert not _saturated(ctl, 0.1, 0.0)  # exactly the slew rate: deliverable
+    assert [_saturated(ctl, -1.01, -1.0) for _ in range(3)][-1]  # below u_min
+    unlimited = LADRCPPC(-50.0, saturation_samples=1, limits=ActuatorLimits())
+    unlimited.reset(0.0, 0.0, 0.0)
+    assert not _saturated(unlimited, 50.0, -50.0)
+    batch = LADRCPPC(-50.0, saturation_samples=2, limits=FIN)
     batch.reset(np.zeros(3), np.zeros(3), 0.0)
-    seq = [np.array([0.5, 0.5, 0.5]), np.array([0.5, -0.5, 0.01])]
-    np.testing.assert_array_equal([batch._saturation(x) for x in seq][-1], [True, False, False])
+    _saturated(batch, np.array([2.0, 2.0, 0.0]), np.array([2.0, 2.0, 0.0]))
+    np.testing.assert_array_equal(
+        _saturated(batch, np.array([2.0, 0.5, 0.5]), np.array([2.0, 0.5, 0.0])),
+        [True, False, False])  # run 2 is rate-saturated once only
 
 
-def test_funnel_yields_only_when_the_fin_does_not_deliver():
-    # fin delivers exactly what was commanded: no yield, the barrier acts (λ → clamp)
-    ctl = _yield_probe()
+def test_funnel_yields_only_when_the_fin_cannot_deliver():
+    t = 0.2  # ρ(0.2) = 1.45·e^−1 + 0.05 = 0.583 → λ = 1.71 with the estimate kept at rest
+    for limits in (None, ActuatorLimits(-20.0, 20.0, None)):  # unknown, or wide enough
+        ctl = _yield_probe(limits=limits)
+        u = ctl.update(0.0, 0.0, 1.0, 0.0)  # λ = 0.667 → u = kp·atanh(0.667)/b0 = −1.61°
+        ctl.leso.reset(0.0)
+        ctl.update(t, 0.0, 1.0, u)
+        assert ctl.yield_count == 0 and ctl.clamp_count == 1  # the barrier acts: λ clamped
+    ctl = _yield_probe()  # the fin's travel is ±1°: −1.61° could not be delivered
     u = ctl.update(0.0, 0.0, 1.0, 0.0)
-    ctl.leso.reset(0.0)  # keep the estimate at rest so λ = 1/ρ(t) grows past 1
-    t = 0.2  # ρ(0.2) = 1.45·e^−1 + 0.05 = 0.583 → λ = 1.71
-    ctl.update(t, 0.0, 1.0, u)
-    assert ctl.yield_count == 0 and ctl.clamp_count == 1
-    # fin stuck at 0 while the command was u ≠ 0: the funnel restarts at |e|/0.9
-    ctl = _yield_probe()
-    u = ctl.update(0.0, 0.0, 1.0, 0.0)
-    assert abs(u) > ctl.saturation_tol_deg
+    assert u < FIN.u_min
     ctl.leso.reset(0.0)
-    u2 = ctl.update(t, 0.0, 1.0, 0.0)
+    u2 = ctl.update(t, 0.0, 1.0, 0.0)  # (the applied elevator does not enter the test)
     assert ctl.yield_count == 1 and ctl.clamp_count == 0
     assert ctl.rho == pytest.approx(1.0 / 0.9, rel=1e-12) and ctl.lam == pytest.approx(0.9)
     # the command is then the finite ε = atanh(0.9) law, not the clamp's atanh(1 − 1e-6)
     assert u2 == pytest.approx(ctl.kp * math.atanh(0.9) / ctl.b0, rel=1e-9)
-    # and the funnel decays again from ρ0' = 1/0.9 at κ
-    ctl.update(t + 0.1, 0.0, 1.0, u2)  # fin now follows: no new yield
-    assert ctl.yield_count == 1
-    rho_expected = (1.0 / 0.9 - ctl.rho_inf) * math.exp(-ctl.kappa * 0.1) + ctl.rho_inf
+    # while the fin still cannot deliver (u2 = −2.94°) and |λ| > 0.9, it keeps yielding
+    ctl.leso.reset(0.0)
+    ctl.update(t + 0.001, 0.0, 1.0, 0.0)
+    assert ctl.yield_count == 2
+    # once the commands are deliverable the funnel decays again from ρ0' = 1/0.9 at κ
+    ctl.limits = ActuatorLimits(-20.0, 20.0, None)
+    ctl.leso.reset(0.0)
+    ctl.update(t + 0.1, 0.0, 1.0, 0.0)
+    assert ctl.yield_count == 2
+    since = (t + 0.1) - (t + 0.001)  # the funnel restarted at the last yield
+    rho_expected = (1.0 / 0.9 - ctl.rho_inf) * math.exp(-ctl.kappa * since) + ctl.rho_inf
     assert ctl.rho == pytest.approx(rho_expected, rel=1e-12)
 
 
@@ -311,14 +334,24 @@ def test_funnel_yield_can_be_switched_off():
 
 
 def test_funnel_yield_per_run_in_a_batch():
-    ctl = LADRCPPC(-50.0, rho0=1.5, saturation_samples=1)
-    ctl.reset(np.zeros(2), np.ones(2), 0.0)
-    u = ctl.update(0.0, np.zeros(2), np.ones(2), np.zeros(2))
+    ctl = LADRCPPC(-50.0, rho0=1.5, saturation_samples=1, limits=FIN)
+    r = np.array([1.0, 0.3])  # run 0 commands −1.61° (beyond the travel), run 1 −0.31°
+    ctl.reset(np.zeros(2), r, 0.0)
+    u = ctl.update(0.0, np.zeros(2), r, np.zeros(2))
+    assert u[0] < FIN.u_min < u[1]
     ctl.leso.reset(np.zeros(2))
-    ctl.update(0.2, np.zeros(2), np.ones(2), np.array([0.0, u[1]]))  # run 0 stuck, 1 follows
+    ctl.update(0.2, np.zeros(2), r, np.zeros(2))
     np.testing.assert_array_equal(ctl.yield_count, [1, 0])
-    np.testing.assert_array_equal(ctl.clamp_count, [0, 1])
     assert ctl.rho[0] == pytest.approx(1.0 / 0.9) and ctl.rho[1] == pytest.approx(0.583, abs=1e-3)
+
+
+def test_plants_report_their_fin_in_u_coordinates(stub_vehicle, case1_condition):
+    from asv_jsbsim.actuator import Actuator
+
+    fin = Actuator(bandwidth_rad_s=150.0, rate_limit_deg_s=60.0, limit_deg=1.5)
+    p = ReducedPitchModel(stub_vehicle, case1_condition, actuator=fin, delta_op_deg=-0.5)
+    assert p.actuator_limits() == ActuatorLimits(-1.0, 2.0, 60.0)
+    assert ReducedPitchModel(stub_vehicle, case1_condition).actuator_limits() == ActuatorLimits()
 
 
 def test_case1_never_yields(case1):
@@ -330,8 +363,7 @@ def test_case1_never_yields(case1):
 
 @pytest.mark.parametrize("kwargs", [{"rho0": 0.04}, {"rho_inf": 0.0}, {"kappa": 0.0},
                                     {"kp_rule": "paper"}, {"clamp_margin": 0.0},
-                                    {"yield_lambda": 1.0}, {"saturation_tol_deg": 0.0},
-                                    {"saturation_samples": 0}])
+                                    {"yield_lambda": 1.0}, {"saturation_samples": 0}])
 def test_ppc_invalid_parameters(kwargs):
     with pytest.raises(ValueError):
         LADRCPPC(-53.0, **kwargs)

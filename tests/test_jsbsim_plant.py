@@ -149,3 +149,35 @@ def test_reset_reuses_an_untouched_trim_and_rebuilds_a_used_one():
     p.set_perturbation("m0_scale", 1.1)  # changed: rebuilt with the nominal value
     p.reset()
     assert p.fdm is not fdm and p.props.node("asv/scale/m0").get_double_value() == 1.0
+
+
+def test_ppc_funnel_yield_stops_a_noise_driven_rate_limit_cycle():
+    """σ = 0.02° of seeded sensor noise (below ρ∞ = 0.05°) makes LADRC-PPC's high-gain command
+    step faster than the fin's 300 deg/s; without the yield that grows into a 1.3° limit cycle
+    (measured ACC 281 deg²·s, 1086 λ clamps), with it the loop stays within ~0.05° (ACC 3.4)."""
+    from asv_jsbsim.commands import Step
+    from asv_jsbsim.controllers import LADRCPPC
+    from asv_jsbsim.sensor import SensedPlant
+    from asv_jsbsim.simulation import simulate
+
+    out = {}
+    for on in (True, False):
+        p = SensedPlant(JSBSimPlant(), noise_std_deg=0.02, seed=0)
+        c = LADRCPPC(p.b0, limits=p.actuator_limits(), yield_on_saturation=on)
+        r = simulate(p, c, Step(amplitude_deg=1.0), 4.0)
+        assert r.ok
+        out[on] = (r.metrics.to_dict(), float(np.max(np.abs(r.channel("error")[-1000:]))))
+    (m_on, tail_on), (m_off, tail_off) = out[True], out[False]
+    assert tail_off > 0.5 and m_off["acc_deg2_s"] > 100 and m_off["lambda_clamp_samples"] > 500
+    assert tail_on < 0.1 and m_on["acc_deg2_s"] < 10 and 0 < m_on["funnel_yield_samples"] < 100
+
+
+def test_fin_limits_in_u_coordinates_follow_overrides_and_the_ideal_ablation():
+    from asv_jsbsim.plant import ActuatorLimits
+
+    p = JSBSimPlant(elevator_limit_deg=1.5, elevator_rate_limit_deg_s=60.0)
+    lim = p.actuator_limits()
+    trim = p.trim_point.elevator_deg  # −0.783°: the nose-up travel left is only 0.717°
+    assert lim == ActuatorLimits(-1.5 - trim, 1.5 - trim, 60.0)
+    p.fdm["asv/ablation/ideal-actuator"] = 1.0
+    assert p.actuator_limits().rate_deg_s is None  # the ideal path has no slew limit

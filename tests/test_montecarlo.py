@@ -144,7 +144,7 @@ def test_vectorised_run_equals_a_single_run_exactly(tmp_path: Path):
         p = dict(r["params"])
         scale = p.pop("command_scale")
         plant = build_plant(sc, "reduced", n_runs=1, perturbations=p)
-        ctrl = build_controller(r["controller"], sc.controllers[r["controller"]], plant.b0,
+        ctrl = build_controller(r["controller"], sc.controllers[r["controller"]], plant,
                                 sc.sample_period_s)
         t = np.arange(round(sc.duration_s / sc.sample_period_s)) * sc.sample_period_s
         single = simulate(plant, ctrl, sc.command.sample(t) * scale, sc.duration_s,

@@ -33,7 +33,7 @@ def _run(sc: Scenario, name: str, *, n_runs: int = 1, wrap=None) -> tuple[RunRes
     plant = build_plant(sc, "reduced", n_runs=n_runs)
     if wrap is not None:
         plant = wrap(plant)
-    ctrl = build_controller(name, sc.controllers[name], plant.b0, sc.sample_period_s)
+    ctrl = build_controller(name, sc.controllers[name], plant, sc.sample_period_s)
     return simulate(plant, ctrl, sc.command, sc.duration_s), ctrl
 
 
@@ -68,6 +68,9 @@ class CommandFedPlant:
 
     def describe(self):
         return {**self.plant.describe(), "leso_fed": "unsaturated command (test)"}
+
+    def actuator_limits(self):
+        return self.plant.actuator_limits()
 
 
 def _saturating(limit_deg: float, rate_deg_s: float) -> Scenario:
@@ -144,7 +147,7 @@ def test_leso_fed_the_applied_elevator_recovers_without_windup(name):
 
 
 def test_ppc_leso_feed_alone_prevents_windup():
-    """The funnel's yield to a saturated fin also reads u_applied; switched off (and with the
+    """The funnel also yields to a saturated fin; switched off (and with the
     scenario's 60 deg/s fin, where the funnel does not need it) the applied-elevator feed of
     the LESO alone still recovers: overshoot 0.0023° vs 2.51° command-fed, z3 rms error
     0.049 vs 2360 deg/s² (0.20° overshoot with the unsaturated fin)."""

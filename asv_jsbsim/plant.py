@@ -121,7 +121,8 @@ class Plant(Protocol):
         ...
 
     def actuator_limits(self) -> ActuatorLimits:
-        """The fin's travel and rate in u coordinates (may be unlimited)."""
+        """The fin's travel and rate in u coordinates (may be unlimited). Optional: without it
+        LADRC-PPC knows of no saturation (``runner.build_controller``)."""
         ...
 
 

@@ -108,7 +108,8 @@ def build_controller(name: str, cfg: ControllerConfig, plant: Plant | float,
     if isinstance(plant, int | float):
         b0, limits = float(plant), None
     else:
-        b0, limits = plant.b0, plant.actuator_limits()
+        limits_of = getattr(plant, "actuator_limits", None)  # optional for a user's own plant
+        b0, limits = plant.b0, limits_of() if limits_of else None
     common = {"b0": b0, "h": h, "omega_o": cfg.omega_o, "omega_c": cfg.omega_c,
               "discretisation": cfg.leso, "name": name}
     if cfg.kind == "ladrc":

@@ -54,7 +54,8 @@ class JSBSimPlant:
                  flat_earth: bool = False, perturbations: dict | None = None,
                  elevator_limit_deg: float | None = None,
                  elevator_rate_limit_deg_s: float | None = None,
-                 ablation: dict[str, float] | None = None) -> None:
+                 ablation: dict[str, float] | None = None,
+                 ablation_after_trim: dict[str, float] | None = None) -> None:
         self.vehicle = load_vehicle(aircraft)
         self.aircraft = aircraft
         self.condition = condition or FlightCondition(self.vehicle.cruise_altitude_m,
@@ -69,6 +70,7 @@ class JSBSimPlant:
         self.speed_hold, self.flat_earth = speed_hold, flat_earth
         self.limits = (elevator_limit_deg, elevator_rate_limit_deg_s)
         self.ablation = dict(ablation or {})
+        self.ablation_after_trim = dict(ablation_after_trim or {})
         self._nominal = dict(PERTURBATIONS)
         for name, value in (perturbations or {}).items():
             check_perturbation(name)
@@ -89,6 +91,7 @@ class JSBSimPlant:
         (tested bit-identical), and it saves a trim per Monte Carlo run.
         """
         if self._fresh and self._get["time"]() == self._fresh_time:
+            self._apply_after_trim()
             return self._sample(self._pos_prev - self.delta_op)
         fdm = create_fdm(self.dt, flat_earth=self.flat_earth)
         set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps)
@@ -117,11 +120,21 @@ class JSBSimPlant:
             self.set_perturbation(name, value)
         if self.speed_hold:
             self.props.node("asv/speed-hold/engage").set_double_value(1.0)
+        self._apply_after_trim()
         self.cmd.set_double_value(0.0)
         self.t = 0.0
         self._pos_prev = self.r["pos"].get_double_value()
         self._fresh, self._fresh_time = True, self._get["time"]()
         return self._sample(self._pos_prev - self.delta_op)
+
+    def _apply_after_trim(self) -> None:
+        """``ablation_after_trim`` switches: the trim is the full-physics one and each switch
+        leaves it an equilibrium (validation); before the trim, as ``ablation``, the paper's
+        set leaves no force depending on α and the trim fails. A misspelt name is a KeyError."""
+        if self.ablation_after_trim:
+            switches = Properties(self.fdm, self.ablation_after_trim)
+            for name, value in self.ablation_after_trim.items():
+                switches[name] = float(value)
 
     def _set_limits(self) -> None:
         lim, rate = self.limits
@@ -198,6 +211,7 @@ class JSBSimPlant:
             "trim_elevator_deg": tp.elevator_deg, "trim_throttle": tp.throttle,
             "h_s": self.h, "jsbsim_dt_s": self.dt, "speed_hold": self.speed_hold,
             "flat_earth": self.flat_earth, "ablation": self.ablation,
+            "ablation_after_trim": self.ablation_after_trim,
             "actuator": {"bandwidth_rad_s": v.actuator_bandwidth_rad_s,
                          "rate_limit_deg_s": self.limits[1] or v.elevator_rate_limit_deg_s,
                          "limit_deg": self.limits[0] or v.elevator_limit_deg},

@@ -14,9 +14,9 @@ one at a time; the reduced model is evaluated about each configuration's own JSB
 * :func:`linearisation_point` / :func:`linearisation_sweep`: JSBSim's A[q, α], B[q, δ] and
   short-period poles against ∂f/∂α = K(mα + 2mα²α_trim), b = K·mδ of eq. (4).
 
-Ablation switches are applied *after* the trim (:class:`AblatedJSBSimPlant`): the trim is the
-full-physics one (with the configuration's planet), and every switch leaves that trim an
-equilibrium (lift balanced gravity, thrust balanced drag, q = 0, servo at rest). Applied
+Ablation switches are applied *after* the trim (``JSBSimPlant(ablation_after_trim=...)``): the
+trim is the full-physics one (with the configuration's planet), and every switch leaves that
+trim an equilibrium (lift balanced gravity, thrust balanced drag, q = 0, servo at rest). Applied
 before the trim, as ``JSBSimPlant(ablation=...)`` does, cancel-gravity + cancel-lift +
 ideal-speed make the trim fail or land on an arbitrary α (no force depends on α any more).
 """
@@ -27,7 +27,6 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -47,7 +46,6 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "DEFAULT_SCENARIOS",
     "PAPER_ABLATION",
-    "AblatedJSBSimPlant",
     "Configuration",
     "InputDelay",
     "PairRun",
@@ -141,29 +139,6 @@ def configuration(name: str) -> Configuration:
 # Plants
 
 
-class AblatedJSBSimPlant(JSBSimPlant):
-    """:class:`JSBSimPlant` whose ablation switches are set after the (full-physics) trim.
-
-    ``JSBSimPlant(ablation=...)`` writes them before ``trim()``, where the paper's set leaves
-    no force depending on α, so the trim fails (round Earth) or stops at an arbitrary α.
-    """
-
-    def __init__(self, *args: Any, post_trim: Mapping[str, float] | None = None,
-                 **kwargs: Any) -> None:
-        self.post_trim = dict(post_trim or {})
-        super().__init__(*args, **kwargs)
-
-    def reset(self) -> Sample:
-        sample = super().reset()
-        switches = Properties(self.fdm, self.post_trim)  # KeyError on a misspelt switch
-        for name, value in self.post_trim.items():
-            switches[name] = value
-        return sample
-
-    def describe(self) -> dict:
-        return super().describe() | {"ablation_after_trim": dict(self.post_trim)}
-
-
 class InputDelay:
     """A plant whose elevator command acts ``samples`` samples late (models the latency).
 
@@ -213,14 +188,15 @@ def _sensed(sc: Scenario, plant: Plant) -> Plant:
 
 
 def jsbsim_plant(sc: Scenario, conf: Configuration, *,
-                 jsbsim_dt: float | None = None) -> AblatedJSBSimPlant:
+                 jsbsim_dt: float | None = None) -> JSBSimPlant:
     """JSBSim in configuration ``conf`` at the scenario's condition, perturbations and limits."""
-    return AblatedJSBSimPlant(
+    return JSBSimPlant(
         sc.plant.aircraft, flight_condition(sc), h=sc.sample_period_s,
         dt=jsbsim_dt or sc.plant.jsbsim_dt_s or sc.sample_period_s, speed_hold=conf.speed_hold,
         flat_earth=conf.flat_earth, perturbations=dict(sc.perturbations),
         elevator_limit_deg=sc.plant.elevator_limit_deg,
-        elevator_rate_limit_deg_s=sc.plant.elevator_rate_limit_deg_s, post_trim=conf.ablation)
+        elevator_rate_limit_deg_s=sc.plant.elevator_rate_limit_deg_s,
+        ablation_after_trim=conf.ablation)
 
 
 def reduced_plant(sc: Scenario, conf: Configuration, alpha_trim_deg: float, *,

@@ -181,3 +181,16 @@ def test_fin_limits_in_u_coordinates_follow_overrides_and_the_ideal_ablation():
     assert lim == ActuatorLimits(-1.5 - trim, 1.5 - trim, 60.0)
     p.fdm["asv/ablation/ideal-actuator"] = 1.0
     assert p.actuator_limits().rate_deg_s is None  # the ideal path has no slew limit
+
+
+def test_ablation_after_trim_keeps_the_full_physics_trim_and_survives_resets():
+    full = JSBSimPlant(flat_earth=True)
+    p = JSBSimPlant(flat_earth=True, ablation_after_trim={"asv/ablation/pitch-damping": 0.0})
+    assert p.trim_point.alpha_deg == full.trim_point.alpha_deg  # trimmed before the switch
+    assert p.fdm["asv/ablation/pitch-damping"] == 0.0
+    p.step(0.1)
+    p.reset()  # rebuilt and trimmed again: the switch is set again
+    assert p.fdm["asv/ablation/pitch-damping"] == 0.0
+    assert p.describe()["ablation_after_trim"] == {"asv/ablation/pitch-damping": 0.0}
+    with pytest.raises(KeyError):
+        JSBSimPlant(ablation_after_trim={"asv/ablation/pitch-dampnig": 0.0})

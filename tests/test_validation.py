@@ -49,7 +49,7 @@ def paper_1ms(case1, cache):
 
 # -- the ablated plant ------------------------------------------------------------------------
 def test_paper_switches_before_the_trim_break_it():
-    """Why AblatedJSBSimPlant exists: with no force depending on α the trim cannot work."""
+    """Why ablation_after_trim exists: with no force depending on α the trim cannot work."""
     with pytest.raises(TrimError):
         JSBSimPlant(flat_earth=False, ablation=PAPER_ABLATION)
 

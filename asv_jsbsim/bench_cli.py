@@ -21,7 +21,9 @@ def register(sub: argparse._SubParsersAction, telemetry_flags: Callable) -> None
     p = sub.add_parser("bench", help="benchmarks: loop vs bare JSBSim, reduced and JSBSim "
                        "Monte Carlo, telemetry, memory; measurements beside the targets")
     p.add_argument("--json", type=Path, default=None, metavar="PATH",
-                   help="also write the measurements as JSON (atomically; replaces PATH)")
+                   help="also write the measurements as JSON (atomically; refuses an existing "
+                   "file without --overwrite)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
     p.add_argument("--quick", action="store_true",
                    help="small N and short runs (well under a minute); not the target sizes")
     p.add_argument("--only", action="append", choices=STUDIES, default=None, metavar="STUDY",
@@ -36,6 +38,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     if args.json is not None and args.json.is_dir():
         raise UserError(f"--json {args.json}: is a folder; give a file path")
+    if args.json is not None and args.json.exists() and not args.overwrite:
+        raise UserError(f"--json {args.json} exists (use --overwrite to replace it)")
     t0 = time.monotonic()
 
     def progress(msg: str) -> None:

@@ -44,6 +44,13 @@ def test_clean_turns_non_finite_into_null():
         "a": None, "b": [2.5, None], "c": [1, "x"]}
 
 
+def test_existing_json_is_not_replaced_without_overwrite(tmp_path: Path, capsys):
+    out = tmp_path / "bench.json"
+    out.write_text("{}")
+    assert main(["bench", "--quick", "--only", "memory", "--json", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err and out.read_text() == "{}"  # before running
+
+
 def test_json_path_that_is_a_folder_is_a_usage_error(tmp_path: Path, capsys):
     assert main(["bench", "--quick", "--json", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err

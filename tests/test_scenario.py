@@ -103,7 +103,9 @@ from hypothesis import strategies as st  # noqa: E402
 _scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12),
                      st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12))
 _keys = st.sampled_from(["name", "duration_s", "sample_period_s", "plant", "command", "events",
-                         "controllers", "monte_carlo", "kind", "amplitude_deg", "runs", "x"])
+                         "controllers", "monte_carlo", "kind", "amplitude_deg", "runs", "x",
+                         "envelope", "mach_range", "max_abs_alpha_deg", "sensor",
+                         "noise_std_deg", "yield_lambda", "saturation_samples"])
 _docs = st.recursive(_scalars, lambda c: st.one_of(st.lists(c, max_size=3),
                                                    st.dictionaries(_keys, c, max_size=5)),
                      max_leaves=20)

@@ -110,7 +110,7 @@ def test_controller_fed_the_applied_elevator_in_saturation():
 def test_ppc_funnel_yields_to_a_saturated_fin_instead_of_a_limit_cycle():
     """Without the yield, the barrier gain at the funnel edge drives the rate-limited fin
     bang-bang between its stops (measured: ACC ≈ 670 deg²·s, λ clamped 3500 samples, final
-    |e| ≈ 1.4°); with it the loop settles like LADRC (ACC ≈ 9, |e| < 1e-3° from t ≈ 2.1 s)."""
+    |e| ≈ 1.4°); with it the loop settles (ACC ≈ 9, |e| ≤ 1e-3° at 2.1 s, for good from 3.15 s)."""
     sc = load_scenario("scenarios/actuator_saturation.toml")
     ppc_off = sc.controllers["ladrc_ppc"].model_copy(update={"yield_on_saturation": False})
     off = sc.model_copy(update={"controllers": {"ladrc_ppc": ppc_off}})

@@ -169,7 +169,7 @@ class MetricAccumulator:
 
 
 class ScalarMetricAccumulator(MetricAccumulator):
-    """The same accumulator for one run on Python floats (the JSBSim loop's fast path).
+    """The same accumulator for one run on Python floats (the single-run fast path).
 
     Same operations in the same order as the array version, so the results are bit-identical
     (tested); about 20× cheaper per sample than NumPy on length-1 arrays.

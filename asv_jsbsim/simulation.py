@@ -3,7 +3,9 @@
 At each sample t_k = k·h: apply the events due, measure y = x1, compute u from the controller
 (which is fed the elevator that actually acted over the previous sample), record, step the
 plant with u held for h. Metrics (eqs. 52–54) are accumulated online; recording the time series
-is optional (a 1000-run vectorised Monte Carlo does not record).
+is optional (a 1000-run vectorised Monte Carlo does not record). Two loops, the same arithmetic
+(tested bit-identical): :func:`_single_run` for a plant that returns Python floats (no NumPy
+per sample) and :func:`_batch` for arrays of runs.
 """
 
 from __future__ import annotations
@@ -127,7 +129,8 @@ def _due_events(plant, pending, ev: int, tk: float) -> int:
 
 def _single_run(plant, controller, s, r_all, pending, result, record, envelope, observers,
                 chunk, progress) -> tuple[list[str], ScalarMetricAccumulator]:
-    """One run on a plant that returns Python floats (JSBSim): no NumPy in the per-sample path.
+    """One run on a plant that returns Python floats (JSBSim, a single reduced run): no NumPy in
+    the per-sample path.
 
     Same arithmetic, in the same order, as :func:`_batch` (tested bit-identical); channels are
     buffered as rows and written to the result arrays chunk by chunk.

@@ -42,6 +42,8 @@ READ = {
     "mach": "velocities/mach", "gamma": "flight-path/gamma-deg", "time": "simulation/sim-time-sec",
 }
 CMD = "fcs/elevator-cmd-deg"
+#: 1 = the aircraft's elevator bypasses the servo's lag and rate limit (Systems/elevator.xml)
+IDEAL_ACTUATOR = "asv/ablation/ideal-actuator"
 
 
 class JSBSimPlant:
@@ -101,7 +103,7 @@ class JSBSimPlant:
         self.fdm = fdm
         self.props = Properties(fdm, [*READ.values(), CMD] + [p for p, _ in PROPERTY_OF.values()]
                                 + ["asv/speed-hold/engage", "fcs/elevator-limit-deg",
-                                   "fcs/elevator-rate-limit-deg_sec"])
+                                   "fcs/elevator-rate-limit-deg_sec", IDEAL_ACTUATOR])
         self.r = {k: self.props.node(v) for k, v in READ.items()}
         self.cmd = self.props.node(CMD)
         # bound methods resolved once: the per-sample loop is dominated by such lookups
@@ -194,7 +196,7 @@ class JSBSimPlant:
         relative to the trim elevator."""
         node = self.props.node
         lim = node("fcs/elevator-limit-deg").get_double_value()
-        ideal = self.fdm["asv/ablation/ideal-actuator"] != 0.0
+        ideal = node(IDEAL_ACTUATOR).get_double_value() != 0.0
         rate = None if ideal else node("fcs/elevator-rate-limit-deg_sec").get_double_value()
         return ActuatorLimits(-lim - self.delta_op, lim - self.delta_op, rate)
 

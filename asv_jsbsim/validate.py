@@ -32,7 +32,7 @@ import numpy as np
 
 from .actuator import Actuator
 from .fdm import Properties, TrimPoint, create_fdm, linearise, set_cruise_ic, trim
-from .jsbsim_plant import JSBSimPlant
+from .jsbsim_plant import IDEAL_ACTUATOR, JSBSimPlant
 from .plant import Plant, Sample
 from .reduced_model import DEG, FlightCondition, about_trim, pitch_gain
 from .runner import build_controller, flight_condition, scenario_events
@@ -66,7 +66,7 @@ METRIC_KEYS = ("ct_s", "ct_1e-3_s", "av_deg", "sd_deg", "acc_deg2_s", "max_e_ove
 
 GRAVITY, LIFT, SPEED = ("asv/ablation/cancel-gravity", "asv/ablation/cancel-lift",
                         "asv/ablation/ideal-speed")
-IDEAL_ACT, DAMPING = "asv/ablation/ideal-actuator", "asv/ablation/pitch-damping"
+IDEAL_ACT, DAMPING = IDEAL_ACTUATOR, "asv/ablation/pitch-damping"
 
 #: The reduced model's assumptions as JSBSim switches (semantics in aircraft/asv/asv.xml and
 #: Systems/elevator.xml): gravity and every force normal to the path cancelled (straight path,

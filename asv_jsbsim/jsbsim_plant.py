@@ -178,15 +178,16 @@ class JSBSimPlant:
 
     def _sample(self, applied: float, status: str | None = None) -> Sample:
         theta = self._theta() - self.theta_op
-        extras = self._extras(theta) if self.record_extras else {}
-        return Sample(self.t, theta, self._q() * DEG, self._alpha(), applied, extras,
-                      self._mach(), self._alt(), status)
+        mach, alt = self._mach(), self._alt()
+        extras = self._extras(theta, mach, alt) if self.record_extras else {}
+        return Sample(self.t, theta, self._q() * DEG, self._alpha(), applied, extras, mach, alt,
+                      status)
 
-    def _extras(self, theta: float) -> dict:
+    def _extras(self, theta: float, mach: float, alt: float) -> dict:
         g, pos = self._get, self._pos_prev
         return {
             "f_true": g["qdot"]() * DEG - self.b0 * (pos - self.delta_op), "elevator_deg": pos,
-            "speed_mps": g["vt"]() * FT, "altitude_m": g["h"](), "mach": g["mach"](),
+            "speed_mps": g["vt"]() * FT, "altitude_m": alt, "mach": mach,
             "gamma_deg": g["gamma"](), "phi_deg": g["phi"](), "psi_deg": g["psi"](),
             "theta_abs_deg": theta + self.theta_op,
         }

@@ -89,7 +89,7 @@ class Envelope:
             if not math.isfinite(v):
                 return f"non-finite {name}"
             if not lo < v < hi:
-                return f"{name} = {v:.4g} {unit} outside ({lo:g}, {hi:g})".replace("  ", " ")
+                return f"{name} = {v:.4g}{' ' + unit if unit else ''} outside ({lo:g}, {hi:g})"
         return None
 
 

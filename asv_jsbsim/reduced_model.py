@@ -129,7 +129,7 @@ class ReducedPitchModel:
     def step(self, u) -> Sample:
         u = self._per_run(u) if type(u) is not float else u
         dt = self.h / self.substeps
-        applied = self._per_run(0.0)
+        applied = 0.0 if self.n_runs == 1 else np.zeros(self.n_runs)
         for _ in range(self.substeps):
             self._advance_actuator(u, dt)
             applied += self.delta
@@ -196,14 +196,16 @@ class ReducedPitchModel:
     def _sample(self, applied) -> Sample:
         # the f that z3 estimates: ẋ2 − b0·u (eqs. 3–4 with the controller's nominal b0)
         f = self._accel(self.x1, self.delta) - self.b0 * self.delta
-        def own(x):  # the sample must not alias the state arrays
-            return x if isinstance(x, float) else x.copy()
-
         return Sample(
-            t=self.t, theta=own(self.x1), q=own(self.x2), alpha=self.alpha(self.x1),
-            u_applied=own(applied),
+            t=self.t, theta=_own(self.x1), q=_own(self.x2), alpha=self.alpha(self.x1),
+            u_applied=_own(applied),
             extras={"f_true": f, "elevator_deg": self.delta_op + self.delta},
         )
+
+
+def _own(x):
+    """A float as it is, an array copied: a sample must not alias the state arrays."""
+    return x if isinstance(x, float) else x.copy()
 
 
 def about_trim(vehicle: Vehicle, alpha_trim_deg: float, **kwargs) -> ReducedPitchModel:

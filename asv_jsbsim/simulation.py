@@ -104,8 +104,9 @@ def simulate(
     if hasattr(plant, "record_extras"):
         plant.record_extras = bool(record or observers)
     s = plant.reset()
-    result = RunResult(controller.name, plant.describe().get("plant", "?"), h, t, {},
-                       None, {"plant": plant.describe(), "controller": controller.describe()})
+    described = plant.describe()
+    result = RunResult(controller.name, described.get("plant", "?"), h, t, {},
+                       None, {"plant": described, "controller": controller.describe()})
     loop = _single_run if n_runs == 1 and isinstance(s.theta, float) else _batch
     with np.errstate(all="ignore"):
         status, acc = loop(plant, controller, s, r_all, pending, result, record, envelope,

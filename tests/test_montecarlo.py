@@ -354,6 +354,12 @@ def test_cli_records_nominal_and_worst_runs_when_telemetry_exists(tmp_path: Path
             assert result.n_done > 0 and "theta" in result.channels
             logged.append(label)
 
+        def log_summary(self, markdown):
+            assert "μ" in markdown
+
+        def log_distributions(self, values, titles):
+            assert set(values) == set(titles) and all(values[k] for k in values)
+
         def close(self):
             return self.path
 

@@ -71,15 +71,15 @@ def run_pair(duration: float = 1.0, observers=None) -> list[RunResult]:
 
 
 def read_scalars(rrd: Path, entity: str) -> tuple[np.ndarray, np.ndarray]:
-    """(sim_time ns, values) of one Scalars entity, sorted by time."""
+    """(sim_time ns, values (N, K)) of one Scalars entity, sorted by time."""
     idx, vals = [], []
     for ch in RrdReader(rrd).stream().filter(content=entity, is_static=False).to_chunks():
         rb = ch.to_record_batch()
         if ch.entity_path == entity and "Scalars:scalars" in rb.schema.names:
             idx.append(rb.column(tm.TIMELINE).cast(pa.int64()).to_numpy())
-            vals.append(np.array([v[0] for v in rb.column("Scalars:scalars").to_pylist()]))
+            vals += rb.column("Scalars:scalars").to_pylist()
     assert idx, f"no data for {entity}"
-    i, v = np.concatenate(idx), np.concatenate(vals)
+    i, v = np.concatenate(idx), np.array(vals, float)
     order = np.argsort(i, kind="stable")
     return i[order], v[order]
 
@@ -97,22 +97,26 @@ def static_names(rrd: Path, entity: str) -> list[str]:
 
 
 def expected(res: RunResult) -> dict[str, np.ndarray]:
+    """Entity → values (N, K) of one run logged at every sample (docs/telemetry.md)."""
     c = {k: v[: res.n_done, 0] for k, v in res.channels.items()}
     lab = res.controller
-    out = {"/pitch/command": c["command"], f"/pitch/theta/{lab}": c["theta"],
-           f"/error/{lab}": c["error"], f"/rate/q/{lab}": c["q"], f"/alpha/{lab}": c["alpha"],
-           f"/elevator/cmd/{lab}": c["u_cmd"], f"/elevator/applied/{lab}": c["u_applied"],
-           f"/leso/z1/{lab}": c["z1"], f"/leso/z2/{lab}": c["z2"], f"/leso/z3/{lab}": c["z3"],
-           f"/leso/f_true/{lab}": c["f_true"], f"/flight/speed/{lab}": c["speed_mps"]}
+
+    def cols(*names: str) -> np.ndarray:
+        return np.stack([c[n] for n in names], axis=1)
+
+    out = {"/pitch/command": cols("command"), f"/pitch/theta/{lab}": cols("theta"),
+           f"/rate/q/{lab}": cols("q"), f"/alpha/{lab}": cols("alpha"),
+           f"/elevator/{lab}": cols("u_cmd", "u_applied"), f"/leso/z/{lab}": cols("z1", "z2"),
+           f"/leso/f/{lab}": cols("z3", "f_true"), f"/flight/speed/{lab}": cols("speed_mps"),
+           f"/attitude/{lab}": cols("psi_deg"), f"/error/{lab}": cols("error")}
     if "rho" in c:
-        out |= {f"/pitch/funnel_upper/{lab}": c["command"] + c["rho"],
-                f"/pitch/funnel_lower/{lab}": c["command"] - c["rho"],
-                f"/error/funnel/{lab}/upper": c["rho"], f"/error/funnel/{lab}/lower": -c["rho"],
-                f"/ppc/rho/{lab}": c["rho"], f"/ppc/lambda/{lab}": c["lambda"]}
+        out[f"/error/{lab}"] = np.stack([c["error"], c["rho"], -c["rho"]], axis=1)
+        out[f"/ppc/lambda/{lab}"] = cols("lambda")
     return out
 
 
 def check_recording(rrd: Path, results: list[RunResult]) -> None:
+    """Every entity is there with exactly the run's samples (a recording at every sample)."""
     ents = entities(rrd)
     for res in results:
         t_ns = np.round(res.t[: res.n_done] * 1e9).astype(np.int64)
@@ -123,15 +127,26 @@ def check_recording(rrd: Path, results: list[RunResult]) -> None:
             np.testing.assert_array_equal(v, values, err_msg=path)
         np.testing.assert_allclose(t_ns / 1e9, res.t[: res.n_done], rtol=0, atol=1e-12)
         assert {f"/vehicle/{res.controller}", f"/vehicle/{res.controller}/body"} <= ents
-    assert "/pitch/funnel_upper/ladrc" not in ents  # the funnel is PPC only
+    assert not any("funnel" in e for e in ents)  # ρ is logged once, with the error
+    assert "/ppc/lambda/ladrc" not in ents  # PPC only
     assert static_names(rrd, "/pitch/theta/ladrc_ppc") == ["θ ladrc_ppc"]
+    assert static_names(rrd, "/error/ladrc_ppc") == ["e ladrc_ppc", "+ρ ladrc_ppc",
+                                                     "−ρ ladrc_ppc"]
     (rec,) = RrdReader(rrd).recordings()
     assert rec.application_id == tm.APP_ID
+    verify(rrd)
+
+
+def verify(rrd: Path) -> None:
+    """``rerun rrd verify``: every chunk decodes with Rerun's own types, the footer is there."""
+    r = subprocess.run([tm.rerun_binary(), "rrd", "verify", str(rrd)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
 
 
 def test_observer_stream_roundtrip(tmp_path):
     path = tmp_path / "cmp.rrd"
-    with Telemetry(parse_rerun_mode(f"save={path}"), recording_name="cmp") as tel:
+    with Telemetry(parse_rerun_mode(f"save={path}"), recording_name="cmp", rate_hz=None) as tel:
         results = run_pair(observers=tel.observer)
         for r in results:  # already streamed: nothing is sent twice
             tel.log_result(r, r.controller)
@@ -142,7 +157,8 @@ def test_observer_stream_roundtrip(tmp_path):
 
 def test_log_result_roundtrip_and_default_path(tmp_path):
     results = run_pair()
-    tel = Telemetry(parse_rerun_mode("save"), recording_name="case 1", default_path=tmp_path)
+    tel = Telemetry(parse_rerun_mode("save"), recording_name="case 1", default_path=tmp_path,
+                    rate_hz=None)
     for r in results:
         tel.log_result(r, r.controller)
     path = tel.close()
@@ -150,9 +166,52 @@ def test_log_result_roundtrip_and_default_path(tmp_path):
     check_recording(path, results)
 
 
+def test_default_rate_keeps_every_bucket_extreme(tmp_path):
+    """At the default rate each 10 ms bucket keeps its min and max sample: the transient's
+    peaks and edges are in the file at their exact times and values, in far fewer rows."""
+    path = tmp_path / "dec.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="dec") as tel:
+        results = run_pair(observers=tel.observer)
+    step = round(1 / (tm.DEFAULT_RATE_HZ * 1e-3))
+    for res in results:
+        lab, n = res.controller, res.n_done
+        t_all = np.round(res.t[:n] * 1e9).astype(np.int64)
+        for path_, full in expected(res).items():
+            t, v = read_scalars(path, path_)
+            k = np.searchsorted(t_all, t)
+            np.testing.assert_array_equal(t_all[k], t, err_msg=path_)  # exact sample times
+            np.testing.assert_array_equal(v, full[k], err_msg=path_)  # and values
+            assert k[0] == 0 and k[-1] == n - 1
+            if path_.endswith("/command"):
+                assert len(k) <= 3  # a step at t = 0, then constant: no repeats
+                continue
+            f32, kept = full.astype(np.float32), v.astype(np.float32)
+            for b in range(0, n, step):  # every bucket's extremes are kept (or, dropped as a
+                j0 = max(np.searchsorted(k, b) - 1, 0)  # repeat, equal to a kept neighbour)
+                near = kept[j0:np.searchsorted(k, b + step) + 1]
+                for c in range(full.shape[1]):
+                    assert f32[b:b + step, c].max() in near[:, c], (path_, b)
+                    assert f32[b:b + step, c].min() in near[:, c], (path_, b)
+        _, theta = read_scalars(path, f"/pitch/theta/{lab}")
+        assert len(theta) <= 2 * n / step + 2
+    verify(path)
+
+
+def test_keep_indices_chatter_constants_and_union():
+    chatter = np.tile([1.0, -1.0], 50)  # sample-to-sample chatter survives decimation by 4
+    k = tm.keep_indices(chatter, 4)
+    assert set(chatter[k]) == {1.0, -1.0} and len(k) == 51  # 2 per bucket and the last
+    const = np.full(100, 2.5)
+    np.testing.assert_array_equal(tm.keep_indices(const, 10), [0, 99])
+    two = np.stack([np.arange(20.0), -np.arange(20.0) ** 2], axis=1)
+    k = tm.keep_indices(two, 5)
+    np.testing.assert_array_equal(k, [0, 4, 5, 9, 10, 14, 15, 19])  # both series' extremes
+    np.testing.assert_array_equal(tm.keep_indices(chatter, 1), np.arange(100))
+
+
 def test_attitude_transforms_are_decimated(tmp_path):
     path = tmp_path / "att.rrd"
-    with Telemetry(RerunMode("save", path=path), recording_name="att") as tel:
+    with Telemetry(RerunMode("save", path=path), recording_name="att", rate_hz=None) as tel:
         (res,) = run_pair(observers=tel.observer)[:1]
     t, q = [], []
     for ch in RrdReader(path).stream().filter(content="/vehicle/ladrc").to_chunks():
@@ -163,13 +222,24 @@ def test_attitude_transforms_are_decimated(tmp_path):
     t_all = np.concatenate(t)
     order = np.argsort(t_all)
     step = round(1 / (tm.ATTITUDE_RATE_HZ * res.h))
-    ks = np.arange(0, 1000, step)
+    ks = np.append(np.arange(0, 1000, step), 999)  # and the last sample
     np.testing.assert_array_equal(t_all[order], ks * 1_000_000)
     # heading is shown relative to the initial ψ (90° here): a pure pitch about body y
     theta = res.channel("theta")[ks]
     q = np.asarray(q)[order]
     want = tm.euler_to_quaternion_xyzw(0.0, theta, 0.0)
     np.testing.assert_allclose(q.reshape(-1, 4), want, atol=1e-6)
+
+
+def test_vehicle_mesh_is_the_slender_airframe():
+    mesh = tm.vehicle_mesh((31, 119, 180))
+    v = np.array(mesh.vertex_positions.as_arrow_array().to_pylist())
+    n = np.array(mesh.vertex_normals.as_arrow_array().to_pylist())
+    span = v.max(axis=0) - v.min(axis=0)
+    assert span[0] == pytest.approx(8.0)  # the aircraft's body length, nose along +x
+    assert span[1] == pytest.approx(span[2]) and 1.2 < span[1] < 2.0  # cruciform, slender
+    assert abs(v[:, 0].max() + v[:, 0].min()) < 1e-6  # centred on the CG (mid-body)
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-5)
 
 
 def test_euler_quaternion_convention():
@@ -191,29 +261,129 @@ def test_euler_quaternion_convention():
     np.testing.assert_allclose(r, rz @ ry @ rx, atol=1e-12)
 
 
-def test_blueprint_is_in_the_file(tmp_path):
-    path = tmp_path / "bp.rrd"
-    Telemetry(RerunMode("save", path=path), recording_name="bp").close()
-    reader = RrdReader(path)
-    (bp,) = reader.blueprints()
+def blueprint_of(rrd: Path) -> dict[str, list]:
+    """The last blueprint in the file (the one close() sends): column → values of all rows."""
+    reader = RrdReader(rrd)
+
+    def newest_row(store) -> bytes:  # row ids (TUIDs) grow with time
+        return max(max(ch.to_record_batch().column(0).to_pylist())
+                   for ch in reader.stream(store=store).to_chunks())
+
+    bp = max(reader.blueprints(), key=newest_row)
     assert bp.application_id == tm.APP_ID
     found: dict[str, list] = {}
     for ch in reader.stream(store=bp).to_chunks():
         rb = ch.to_record_batch()
-        for col in ("ViewBlueprint:space_origin", "TimePanelBlueprint:timeline"):
-            if col in rb.schema.names:
-                found.setdefault(col, []).extend(rb.column(col).to_pylist()[0])
-    assert {"/pitch", "/error", "/elevator", "/leso", "/vehicle"} <= set(
-        found["ViewBlueprint:space_origin"])
-    assert found["TimePanelBlueprint:timeline"] == [tm.TIMELINE]
+        for col in rb.schema.names:
+            if ":" in col:
+                for v in rb.column(col).to_pylist():
+                    found.setdefault(col, []).extend(v if isinstance(v, list) else [v])
+    return found
 
 
-def test_colours_are_distinct_per_controller():
-    tel = Telemetry("off", recording_name="c")
-    names = ["ladrc", "ladrc_ppc", "ladrc_ppc_printed_gain", "x", "y"]
-    cols = [tel.colour_for(n) for n in names]
-    assert len(set(cols)) == len(cols)
-    assert cols[:3] == [tm.CONTROLLER_COLOURS[n] for n in names[:3]]
+def test_blueprint_is_in_the_file(tmp_path):
+    path = tmp_path / "bp.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="bp") as tel:
+        run_pair(0.3, observers=tel.observer)
+    bp = blueprint_of(path)
+    names = set(bp["ViewBlueprint:display_name"])
+    assert {"ladrc: attitude φ, ϑ, ψ − ψ0", "ladrc_ppc: attitude φ, ϑ, ψ − ψ0"} <= names
+    assert any(n.startswith("Pitch θ") for n in names)
+    queries = set(bp["ViewContents:query"])
+    assert {"+ /pitch/theta/ladrc", "+ /pitch/command", "+ /error/ladrc_ppc",
+            "+ /vehicle/ladrc/**"} <= queries
+    assert bp["TimePanelBlueprint:timeline"] == [tm.TIMELINE]
+    assert bp["TimePanelBlueprint:play_state"] == [1]  # paused: the cursor stays at the start
+    # one legend (pitch) names the colours; the legends sit in a right-hand corner
+    assert set(bp["PlotLegend:corner"]) <= {2, 4} and True in bp["PlotLegend:visible"]
+    assert len(RrdReader(path).blueprints()) == 2  # a first layout at open, the final one
+
+
+def comparison_results() -> dict[str, RunResult]:
+    ladrc, ppc = run_pair(0.2)
+    ladrc2, ppc2 = run_pair(0.2)
+    return {"case1/reduced/ladrc": ladrc, "case1/reduced/ladrc_ppc": ppc,
+            "case2/jsbsim/ladrc": ladrc2, "case2/jsbsim/ladrc_ppc": ppc2}
+
+
+def test_comparison_layout_one_tab_per_group_same_colours(tmp_path):
+    path = tmp_path / "cmp.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="g",
+                   layout="comparison") as tel:
+        for label, res in comparison_results().items():
+            tel.log_result(res, label)
+        blue = tm.CONTROLLER_COLOURS["ladrc"]
+        assert tel.colour_for("case1/reduced/ladrc") == tel.colour_for("case2/jsbsim/ladrc") \
+            == blue  # a controller has one colour in every case and plant
+    ents = entities(path)
+    assert {"/pitch/command/case1/reduced", "/pitch/command/case2/jsbsim",
+            "/pitch/theta/case2/jsbsim/ladrc", "/error/case1/reduced/ladrc_ppc"} <= ents
+    assert not any(e.startswith("/vehicle/") for e in ents)  # no 3D in a comparison
+    bp = blueprint_of(path)
+    assert {"Overview: θ per case and plant", "case1 · reduced", "case2 · jsbsim"} <= set(
+        bp["ContainerBlueprint:display_name"])
+    assert "case1 · reduced: θ (deg)" in bp["ViewBlueprint:display_name"]
+    assert static_names(path, "/pitch/theta/case2/jsbsim/ladrc") == ["θ ladrc"]
+    verify(path)
+
+
+def test_a_run_logged_twice_is_stored_once(tmp_path):
+    """Validation re-uses one reduced-model run for several configurations: one copy of the
+    data, which each configuration's views show."""
+    ladrc, _ = run_pair(0.2)
+    path = tmp_path / "val.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="v",
+                   layout="validation") as tel:
+        for conf in ("paper_assumptions", "gravity"):
+            tel.observer(f"short/{conf}/reduced").on_chunk(ladrc, 0, ladrc.n_done)
+    ents = entities(path)
+    assert "/pitch/theta/short/paper_assumptions/reduced" in ents
+    assert "/pitch/theta/short/gravity/reduced" not in ents
+    assert "/pitch/command/short/gravity" in ents  # each configuration keeps its command
+    bp = blueprint_of(path)
+    assert "gravity: θ" in bp["ViewBlueprint:display_name"]
+    queries = bp["ViewContents:query"]
+    assert queries.count("+ /pitch/theta/short/paper_assumptions/reduced") == 2
+    verify(path)
+
+
+def test_montecarlo_layout_histograms_summary_and_selected_runs(tmp_path):
+    ladrc, ppc = run_pair(0.2)
+    path = tmp_path / "mc.rrd"
+    with Telemetry(RerunMode("save", path=path), recording_name="mc",
+                   layout="montecarlo") as tel:
+        tel.log_summary("| index | ours |\n|---|---|\n| AV | 0.1 |")
+        tel.log_distributions({"av_deg": {"ladrc": [0.1, 0.2, None, 0.15],
+                                          "ladrc_ppc": [0.05, float("nan"), 0.07]},
+                               "ct_s": {"ladrc": [None, None]}}, {"av_deg": "AV (deg)"})
+        tel.log_result(ladrc, "ladrc/nominal")
+        tel.log_result(ppc, "ladrc_ppc/nominal")
+        tel.log_result(ladrc, "ladrc/run00003 (max AV)")
+        assert tel.colour_for("ladrc/nominal") == tm.CONTROLLER_COLOURS["ladrc"]
+        assert tel.colour_for("ladrc/run00003 (max AV)") != tm.CONTROLLER_COLOURS["ladrc"]
+    ents = entities(path)
+    assert {"/montecarlo/summary", "/montecarlo/av_deg/ladrc", "/montecarlo/av_deg/ladrc_ppc",
+            "/pitch/theta/ladrc/nominal"} <= ents
+    assert "/montecarlo/ct_s/ladrc" not in ents  # no finite value: no histogram
+    counts = []
+    for ch in RrdReader(path).stream().filter(content="/montecarlo/av_deg/ladrc").to_chunks():
+        rb = ch.to_record_batch()
+        if "BarChart:values" in rb.schema.names:
+            counts = rb.column("BarChart:values").to_pylist()[0][0]["buffer"]
+    assert sum(counts) == 3  # None and NaN skipped
+    bp = blueprint_of(path)
+    assert "AV (deg)" in bp["ViewBlueprint:display_name"]
+    assert static_names(path, "/pitch/theta/ladrc/nominal") == ["θ ladrc nominal"]
+    verify(path)
+
+
+def test_rate_and_layout_are_checked():
+    with pytest.raises(ValueError, match="layout"):
+        Telemetry("off", recording_name="x", layout="grid")
+    with pytest.raises(ValueError, match="rate"):
+        Telemetry("off", recording_name="x", rate_hz=0.0)
+    tel = Telemetry("off", recording_name="x", rate_hz=250.0)
+    assert tel.decimation(1e-3) == 4 and tel.decimation(0.01) == 1
 
 
 def test_headless_spawn_falls_back_to_save(tmp_path, monkeypatch, capsys):
@@ -366,21 +536,9 @@ def test_parse_rejects(text, msg):
         parse_rerun_mode(text)
 
 
-def test_hierarchical_labels_group_commands_and_colours(tmp_path):
-    ladrc, ppc = run_pair(0.2)
-    path = tmp_path / "groups.rrd"
-    with Telemetry(RerunMode("save", path=path), recording_name="g") as tel:
-        for label, res in [("case1/reduced/ladrc", ladrc), ("case1/reduced/ladrc_ppc", ppc),
-                           ("case2/jsbsim/ladrc", ladrc)]:
-            tel.log_result(res, label)
-        blue, orange = tm.CONTROLLER_COLOURS["ladrc"], tm.CONTROLLER_COLOURS["ladrc_ppc"]
-        assert tel.colour_for("case1/reduced/ladrc") == blue
-        assert tel.colour_for("case1/reduced/ladrc_ppc") == orange
-        assert tel.colour_for("case2/jsbsim/ladrc") not in (blue, orange)
-    ents = entities(path)
-    assert {"/pitch/command/case1/reduced", "/pitch/command/case2/jsbsim",
-            "/pitch/theta/case1/reduced/ladrc", "/error/funnel/case1/reduced/ladrc_ppc/upper",
-            "/vehicle/case2/jsbsim/ladrc/body"} <= ents
-    assert "/pitch/command" not in ents
-    _, v = read_scalars(path, "/pitch/theta/case2/jsbsim/ladrc")
-    np.testing.assert_array_equal(v, ladrc.channel("theta"))
+def test_colours_are_distinct_per_controller():
+    tel = Telemetry("off", recording_name="c")
+    names = ["ladrc", "ladrc_ppc", "ladrc_ppc_printed_gain", "x", "y"]
+    cols = [tel.colour_for(n) for n in names]
+    assert len(set(cols)) == len(cols)
+    assert cols[:3] == [tm.CONTROLLER_COLOURS[n] for n in names[:3]]

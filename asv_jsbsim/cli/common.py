@@ -29,11 +29,14 @@ GLOBAL_FLAGS.add_argument("-q", "--quiet", action="store_true", default=argparse
 
 
 def add_telemetry_flags(p: argparse.ArgumentParser) -> None:
-    """``--rerun MODE`` and ``--realtime``."""
+    """``--rerun MODE``, ``--rerun-rate HZ`` and ``--realtime``."""
     p.add_argument("--rerun", metavar="MODE", default=None,
                    help="spawn | connect[=ADDR] | serve[=HOST[:PORT[:WEB_PORT]]] | "
                         "save[=PATH.rrd] | off (default: save a .rrd in the output folder, "
                         "unless the scenario's outputs.rerun is false)")
+    p.add_argument("--rerun-rate", metavar="HZ", default=None,
+                   help="logging rate of the recording: the min and max of each 1/HZ bucket are "
+                        "kept, so peaks and edges stay (default 100; 'full' logs every sample)")
     p.add_argument("--realtime", action="store_true",
                    help="pace the simulation to wall-clock time (live viewing; needs --rerun "
                         "spawn, connect or serve)")
@@ -61,8 +64,27 @@ def scenario_and_controllers(name: str, controller: str | None) -> tuple[Scenari
     return sc, controller_names(sc, controller)
 
 
-def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: bool = True):
-    """The Rerun recording asked for by ``--rerun`` (None for ``off`` or a disabled output)."""
+def _rate(text: str | None) -> float | None:
+    """``--rerun-rate``: Hz (> 0), or ``full`` for every sample."""
+    from ..output.telemetry import DEFAULT_RATE_HZ
+
+    if text is None:
+        return DEFAULT_RATE_HZ
+    if text.strip().lower() in ("full", "all"):
+        return None
+    try:
+        rate = float(text)
+    except ValueError:
+        rate = float("nan")
+    if not 0 < rate < float("inf"):
+        raise UsageError(f"--rerun-rate {text!r}: expected a rate in Hz > 0, or 'full'")
+    return rate
+
+
+def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: bool = True,
+                   layout: str = "run"):
+    """The Rerun recording asked for by ``--rerun`` (None for ``off`` or a disabled output);
+    ``layout`` is the kind of recording (run, comparison, validation, montecarlo)."""
     mode = getattr(args, "rerun", None)
     realtime = getattr(args, "realtime", False)
     if mode == "off" or not enabled:
@@ -78,8 +100,9 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
         raise UsageError(f"--rerun: {err}") from None
     if realtime and parsed.kind == "save":
         log.warning("--realtime paces a live view; with --rerun save it only slows the run")
+    rate = _rate(getattr(args, "rerun_rate", None))
     return Telemetry(parsed, recording_name=name, default_path=out / f"{name}.rrd",
-                     realtime=realtime)
+                     realtime=realtime, layout=layout, rate_hz=rate)
 
 
 def progress_printer(stream=None) -> Callable[[str, int, int], None]:

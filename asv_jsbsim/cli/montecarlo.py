@@ -19,7 +19,7 @@ from ..scenario.schema import MAX_RUNS
 from ..studies.montecarlo.execute import simulate_runs
 from ..studies.montecarlo.sampling import RunSpec, plan_runs
 from ..studies.montecarlo.study import DEFAULT_CHUNK, StudyInterrupted, run_study
-from ..studies.montecarlo.summary import table3, worst_runs, write_report
+from ..studies.montecarlo.summary import latest_rows, table3, worst_runs, write_report
 from .common import (
     GLOBAL_FLAGS,
     add_out_flags,
@@ -93,12 +93,25 @@ def _client(address: str):
         raise UsageError(f"--scheduler {address}: cannot connect ({err})") from None
 
 
-def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str]) -> str | None:
-    """Re-run the nominal and worst runs with record=True and log them to Rerun."""
-    tel = make_telemetry(args, out, f"{sc.name}-mc-{plant}", enabled=sc.outputs.rerun)
+#: Per-run results shown as histograms in the recording: key → title.
+HISTOGRAMS = {"ct_s": "CT (s)", "ct_1e-3_s": "CT at 1e-3 deg (s)", "av_deg": "AV (deg)",
+              "sd_deg": "SD (deg)", "acc_deg2_s": "ACC (deg²·s)"}
+
+
+def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str],
+                rows: list) -> str | None:
+    """Histograms of the study and its nominal and worst runs (re-run with record=True) in a
+    Rerun recording."""
+    tel = make_telemetry(args, out, f"{sc.name}-mc-{plant}", enabled=sc.outputs.rerun,
+                         layout="montecarlo")
     if tel is None:
         return None
     try:
+        ok = [r for r in latest_rows(rows, summary["runs"], names) if r["status"] == "ok"]
+        tel.log_summary(f"# {sc.name} on {plant}, N = {summary['runs']}\n\n"
+                        + table3(summary, names, markdown=True))
+        tel.log_distributions({k: {n: [r["metrics"].get(k) for r in ok if r["controller"] == n]
+                                   for n in names} for k in HISTOGRAMS}, HISTOGRAMS)
         for name in names:
             tel.log_result(simulate_runs(sc, plant, name, [RunSpec(-1, 0, {})], record=True),
                            f"{name}/nominal")
@@ -135,7 +148,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
             s = study.summary
             written = write_report(out, s, study.rows, scenario=sc, controllers=names,
                                    figures=sc.outputs.figures)
-            rrd = _recordings(args, out, sc, plant, s, names)
+            rrd = _recordings(args, out, sc, plant, s, names, study.rows)
     finally:
         if client is not None:
             client.close()

@@ -35,7 +35,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     plants = ["reduced", "jsbsim"] if args.plant == "both" else [args.plant]
     with output_folder(args.out, overwrite=args.overwrite,
                        command="asv-jsbsim reproduce") as out:
-        tel = make_telemetry(args, out, "reproduction")
+        tel = make_telemetry(args, out, "reproduction", layout="comparison")
         try:
             report = reproduce(plants, out, telemetry=tel, progress=log.info)
         finally:

@@ -70,7 +70,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
                              f"divide the sample period {h} s a whole number of times")
     with output_folder(args.out, overwrite=args.overwrite,
                        command="asv-jsbsim validate") as out:
-        tel = make_telemetry(args, out, "validation")
+        tel = make_telemetry(args, out, "validation", layout="validation")
 
         def observers(label: str):
             return [tel.observer(label)] if tel else []

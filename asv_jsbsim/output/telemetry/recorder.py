@@ -1,7 +1,7 @@
 """Rerun telemetry: stream or save the closed-loop time series for the Rerun viewer.
 
-One :class:`Telemetry` owns one Rerun recording; every controller of a comparison is logged
-into it under its own label so the runs overlay in the same plots::
+One :class:`Telemetry` owns one Rerun recording; every run of a command is logged into it under
+its own label, so the runs overlay in the same plots::
 
     with Telemetry(parse_rerun_mode("save=out/run.rrd"), recording_name="case1") as tel:
         for ctrl in (ladrc, ppc):
@@ -10,9 +10,9 @@ into it under its own label so the runs overlay in the same plots::
 Sinks (:func:`~.modes.parse_rerun_mode`): ``spawn`` a native viewer (falls back to saving on a
 headless machine), ``connect[=ADDR]`` to a running viewer, ``serve[=HOST:PORT[:WEB_PORT]]`` a
 gRPC server with a web viewer (the stock ``rerun`` CLI, bound to 127.0.0.1 by default),
-``save[=PATH.rrd]``, ``off``. Data are sent columnar (``send_columns``) on the ``sim_time``
-timeline (integer nanoseconds); the 3D attitude is decimated to ``ATTITUDE_RATE_HZ``.
-See docs/telemetry.md for the entity layout.
+``save[=PATH.rrd]``, ``off``. Samples are decimated to ``rate_hz`` (min/max buckets) and sent
+as chunks on the ``sim_time`` timeline (integer nanoseconds); the layout (``layout``: run,
+comparison, validation, montecarlo) is sent when the recording closes. See docs/telemetry.md.
 """
 
 from __future__ import annotations
@@ -23,10 +23,9 @@ import re
 import signal
 import subprocess
 import tempfile
-import time
 import urllib.parse
 import uuid
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -34,137 +33,18 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ...sim.loop import Observer, RunResult
-from .layout import (
-    ATTITUDE_RATE_HZ,
-    CONTROLLER_COLOURS,
-    PALETTE,
-    RGB,
-    TIMELINE,
-    Series,
-    airframe,
-    default_blueprint,
-    entity_label,
-    euler_to_quaternion_xyzw,
-    group_of,
-    series_for,
-    shade,
-    slug,
-)
+from .blueprints import blueprint
+from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
 from .modes import DEFAULT_GRPC_PORT, RerunMode, parse_rerun_mode
+from .runlog import RunLog
 from .server import VIEWER_MEMORY_LIMIT, headless, listening, say, start_server
 
-__all__ = ["APP_ID", "Telemetry"]
+__all__ = ["APP_ID", "DEFAULT_RATE_HZ", "Telemetry"]
 
 APP_ID = "asv_jsbsim"
-
-
-@dataclass
-class _RunLog:
-    """Streams one run (label) into the shared recording; an :class:`Observer`."""
-
-    tel: Telemetry
-    label: str
-    result: RunResult | None = None
-    sent: int = 0  # samples already sent
-    seen: int = 0  # samples reported by the simulation
-    series: list[Series] = field(default_factory=list)
-    t_ns: np.ndarray | None = None
-    _last_send: float = 0.0
-    _max_chunk: int = 0
-    _wall0: float | None = None
-    _sim0: float = 0.0
-    _offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    _att_step: int = 1
-    _psi0: float | None = None
-
-    def _begin(self, result: RunResult) -> None:
-        tel, rec = self.tel, self.tel.rec
-        assert rec is not None
-        self.result, self.sent, self.seen, self._wall0 = result, 0, 0, None
-        self.t_ns = np.round(np.asarray(result.t, float) * 1e9).astype(np.int64)
-        colour = tel.colour_for(self.label, result.controller)
-        own_cmd = tel._command_owner.setdefault(group_of(self.label), self.label) == self.label
-        self.series = series_for(result, self.label, colour, run=tel.run, with_command=own_cmd)
-        for s in self.series:
-            rec.log(s.path, rr.SeriesLines(names=s.name, colors=[s.colour], widths=s.width),
-                    static=True)
-        lab = entity_label(self.label)
-        self._offset = tel._vehicle_offset(self.label, result.controller)
-        rec.log(f"/vehicle/{lab}", rr.TransformAxes3D(3.0), static=True)
-        rec.log(f"/vehicle/{lab}/body", airframe(colour), static=True)
-        self._att_step = max(1, round(1.0 / (ATTITUDE_RATE_HZ * result.h)))
-        self._psi0 = None
-        props = {k: v for k, v in _flatten(result.params).items()
-                 if isinstance(v, (bool, int, float, str))}
-        if props:
-            rec.send_property(lab, rr.AnyValues(**props))
-
-    def on_chunk(self, result: RunResult, k0: int, k1: int) -> None:
-        if result is not self.result:
-            self._begin(result)
-        self.seen = max(self.seen, k1)
-        self._max_chunk = max(self._max_chunk, k1 - k0)
-        now = time.perf_counter()
-        final = k1 >= len(result.t) or k1 - k0 < self._max_chunk
-        if final or self.tel.realtime or now - self._last_send >= self.tel.batch_s:
-            self.flush()
-        if self.tel.realtime:
-            sim_end = k1 * result.h
-            if self._wall0 is None:
-                self._wall0, self._sim0 = now, sim_end
-            delay = self._wall0 + (sim_end - self._sim0) - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-
-    def flush(self) -> None:
-        """Send every reported but unsent sample."""
-        res, rec = self.result, self.tel.rec
-        k0, k1 = self.sent, self.seen
-        if res is None or rec is None or k1 <= k0 or self.t_ns is None:
-            return
-        sl = slice(k0, k1)
-        idx = [rr.TimeColumn(TIMELINE, duration=self.t_ns[sl].astype("timedelta64[ns]"))]
-        for s in self.series:
-            vals = np.ascontiguousarray(s.values(sl), dtype=np.float64)
-            rec.send_columns(s.path, indexes=idx, columns=rr.Scalars.columns(scalars=vals))
-        self._send_attitude(res, k0, k1)
-        self.sent, self._last_send = k1, time.perf_counter()
-
-    def _send_attitude(self, res: RunResult, k0: int, k1: int) -> None:
-        step, ch, run = self._att_step, res.channels, self.tel.run
-        ks = np.arange(-(-k0 // step) * step, k1, step)
-        if ks.size == 0 or not ch:
-            return
-
-        def angle(*names: str) -> np.ndarray:
-            for n in names:
-                if n in ch:
-                    return ch[n][ks, run]
-            return np.zeros(ks.size)
-
-        psi = angle("psi_deg")
-        if self._psi0 is None:
-            self._psi0 = float(ch["psi_deg"][0, run]) if "psi_deg" in ch else 0.0
-        quat = euler_to_quaternion_xyzw(angle("phi_deg"), angle("theta_abs_deg", "theta"),
-                                        psi - self._psi0)
-        quat[~np.all(np.isfinite(quat), axis=1)] = (0.0, 0.0, 0.0, 1.0)
-        assert self.t_ns is not None and self.tel.rec is not None
-        self.tel.rec.send_columns(
-            f"/vehicle/{entity_label(self.label)}",
-            indexes=[rr.TimeColumn(TIMELINE, duration=self.t_ns[ks].astype("timedelta64[ns]"))],
-            columns=rr.Transform3D.columns(quaternion=quat,
-                                           translation=np.tile(self._offset, (ks.size, 1))))
-
-
-def _flatten(d: dict, prefix: str = "") -> dict:
-    out: dict = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{key}."))
-        else:
-            out[key] = v
-    return out
+#: Default logging rate: 10 ms min/max buckets keep a 1 kHz transient's peaks and edges.
+DEFAULT_RATE_HZ = 100.0
+_SHADES = (0.0, 0.4, 0.6, -0.35, 0.7)
 
 
 class _NullObserver:
@@ -173,32 +53,44 @@ class _NullObserver:
 
 
 class Telemetry:
-    """One Rerun recording for one comparison; hands out per-run observers.
+    """One Rerun recording for one command; hands out per-run observers.
 
     ``default_path``: the .rrd used by ``save`` without a path and by the fallbacks (a headless
     ``spawn``, an unreachable ``connect``); a directory gets ``<recording_name>.rrd`` inside.
     ``realtime`` paces each run to wall-clock time. ``run`` selects which run of a vectorised
     batch is logged. ``keep_serving`` (serve): leave the web viewer running after
     :meth:`close` so it can still be browsed (its pid is printed); False stops it.
+    ``layout`` picks the blueprint (run, comparison, validation, montecarlo); ``rate_hz`` the
+    logging rate (min/max buckets of 1/rate_hz; None logs every sample).
     """
 
     def __init__(self, mode: RerunMode | str, *, recording_name: str,
                  default_path: Path | str | None = None, realtime: bool = False,
                  app_id: str = APP_ID, run: int = 0, batch_s: float = 0.2,
-                 keep_serving: bool = True) -> None:
+                 keep_serving: bool = True, layout: str = "run",
+                 rate_hz: float | None = DEFAULT_RATE_HZ) -> None:
+        if layout not in LAYOUTS:
+            raise ValueError(f"unknown telemetry layout {layout!r}; expected one of "
+                             f"{', '.join(LAYOUTS)}")
+        if rate_hz is not None and not (rate_hz > 0 and np.isfinite(rate_hz)):
+            raise ValueError(f"telemetry rate must be a positive number of Hz, got {rate_hz!r}")
         self.requested = parse_rerun_mode(mode) if isinstance(mode, str) else mode
         self.mode = self.requested
         self.recording_name, self.realtime, self.run = recording_name, realtime, run
         self.batch_s, self.keep_serving = batch_s, keep_serving
+        self.layout, self.rate_hz = layout, rate_hz
         self.default_path = Path(default_path) if default_path is not None else None
         self.path: Path | None = None
         self.web_url: str | None = None
         self.grpc_url: str | None = None
         self.server: subprocess.Popen | None = None
-        self._runs: dict[str, _RunLog] = {}
-        self._colours: dict[str, RGB] = {}  # run name (last label level) → base colour
-        self._groups: dict[str, list[str]] = {}  # run name → groups seen
+        self._runs: dict[str, RunLog] = {}
+        self._by_result: dict[int, RunLog] = {}  # id(RunResult) → the log that holds its data
+        self._colours: dict[str, RGB] = {}  # colour key (controller or plant) → base colour
+        self._variants: dict[str, list[str]] = {}  # colour key → label tails seen (shades)
         self._command_owner: dict[str, str] = {}  # group → label that logs its command
+        self._metrics: list[tuple[str, str]] = []  # Monte Carlo histograms: (key, title)
+        self._summary = False
         self.rec: rr.RecordingStream | None = None
         if self.mode.kind == "off":
             return
@@ -207,7 +99,13 @@ class Telemetry:
         self.rec = rr.RecordingStream(app_id, recording_id=str(uuid.uuid4()))
         self._open_sink()
         self.rec.send_recording_name(recording_name)
-        self.rec.log("/vehicle", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+        if layout == "run":
+            self.rec.log("/vehicle", rr.ViewCoordinates.RIGHT_HAND_Z_DOWN, static=True)
+
+    @property
+    def live(self) -> bool:
+        """Streaming to a viewer (spawn, connect, serve) rather than to a file."""
+        return self.mode.kind in ("spawn", "connect", "serve")
 
     # sinks
     def _resolve_path(self, path: Path | None) -> Path:
@@ -226,14 +124,18 @@ class Telemetry:
         if why:
             say(f"{why}; saving the recording to {self.path} instead "
                  f"(open it with `rerun {self.path}`)")
-        self.rec.save(self.path, default_blueprint=default_blueprint())
+        # a first layout now (a viewer opening the file sees it while the data load), the
+        # final one, which knows the runs, in close()
+        self.rec.save(self.path, default_blueprint=blueprint(self.layout, []))
 
     def _open_sink(self) -> None:
-        m, rec, bp = self.mode, self.rec, default_blueprint()
+        m, rec = self.mode, self.rec
         assert rec is not None
         if m.kind == "save":
             self._save(m.path)
-        elif m.kind == "spawn":
+            return
+        bp = blueprint(self.layout, [])
+        if m.kind == "spawn":
             if headless():
                 self._save(None, "no display (DISPLAY and WAYLAND_DISPLAY are unset), "
                                  "cannot spawn a Rerun viewer")
@@ -267,55 +169,118 @@ class Telemetry:
         say(f"Rerun web viewer: {self.web_url}  "
              f"(native viewer: `rerun --connect {self.grpc_url}`)")
 
-    def _group_index(self, label: str, controller: str) -> tuple[int, int]:
-        """(run-name index, group index) of a run, in order of appearance."""
-        key = entity_label(label).rpartition("/")[2]
-        self.base_colour(key, controller)
-        groups = self._groups.setdefault(key, [])
-        if group_of(label) not in groups:
-            groups.append(group_of(label))
-        return list(self._colours).index(key), groups.index(group_of(label))
+    def _send_blueprint(self) -> None:
+        assert self.rec is not None
+        views = [log.view() for log in self._runs.values() if log.result is not None]
+        bp = blueprint(self.layout, views, metrics=self._metrics, summary=self._summary)
+        self.rec.send_blueprint(bp, make_active=True, make_default=True)
 
-    def base_colour(self, name: str, controller: str = "") -> RGB:
-        """One colour per run name (a label's last level): known controllers first, then the
-        palette; ``controller`` (e.g. RunResult.controller) is the fallback key."""
-        if name not in self._colours:
+    # what the run logs ask
+    def decimation(self, h: float) -> int:
+        """Samples per min/max bucket for sample period ``h``."""
+        if self.rate_hz is None:
+            return 1
+        return max(1, int(1.0 / (self.rate_hz * h) + 1e-9))
+
+    def base_colour(self, key: str) -> RGB:
+        """One colour per controller or plant: the known ones first, then the palette."""
+        if key not in self._colours:
             used = set(self._colours.values())
-            c = next((CONTROLLER_COLOURS[k] for k in (name, controller)
-                      if k in CONTROLLER_COLOURS and CONTROLLER_COLOURS[k] not in used), None)
-            if c is None:
-                free = [p for p in (*CONTROLLER_COLOURS.values(), *PALETTE) if p not in used]
+            c = CONTROLLER_COLOURS.get(key)
+            if c is None or c in used:
+                free = [p for p in (*PALETTE, *CONTROLLER_COLOURS.values()) if p not in used]
                 c = free[0] if free else PALETTE[len(self._colours) % len(PALETTE)]
-            self._colours[name] = c
-        return self._colours[name]
+            self._colours[key] = c
+        return self._colours[key]
 
     def colour_for(self, label: str, controller: str = "") -> RGB:
-        """The run name's colour, shaded for its 2nd, 3rd … group (case/plant)."""
-        _, g = self._group_index(label, controller)
-        base = self.base_colour(entity_label(label).rpartition("/")[2], controller)
-        return shade(base, (0.0, -0.35, 0.4, -0.6, 0.65)[g % 5])
+        """The colour of the label's controller (or plant), the same in every panel and group;
+        runs that differ below it (Monte Carlo: nominal, worst runs) get lighter shades."""
+        key = colour_key(label, controller)
+        base = self.base_colour(key)
+        parts = entity_label(label).split("/")
+        tail = "/".join(parts[parts.index(key) + 1:]) if key in parts else ""
+        if not tail:
+            return base
+        seen = self._variants.setdefault(key, [])
+        if tail not in seen:
+            seen.append(tail)
+        return shade(base, _SHADES[seen.index(tail) % len(_SHADES)])
 
-    def _vehicle_offset(self, label: str, controller: str) -> np.ndarray:
-        c, g = self._group_index(label, controller)
-        return np.array([25.0 * g, 12.0 * c, 0.0])
+    def display_name(self, label: str) -> str:
+        """The run's name in legends: its last level (the whole label in a Monte Carlo)."""
+        parts = [p.strip() for p in label.split("/") if p.strip()] or ["run"]
+        return " ".join(parts) if self.layout == "montecarlo" else parts[-1]
+
+    def command_owner(self, group: str, label: str) -> bool:
+        """Whether run ``label`` logs the command of its group (the group's first run does)."""
+        return self._command_owner.setdefault(group, label) == label
+
+    def first_log_of(self, result: RunResult, log: RunLog) -> RunLog | None:
+        """The log that already holds this very run (the same RunResult under another label)."""
+        first = self._by_result.get(id(result))
+        if first is not None and first is not log and first.result is result:
+            return first
+        self._by_result[id(result)] = log
+        return None
+
+    def log_of_data(self, data: str) -> RunLog | None:
+        return next((g for g in self._runs.values() if entity_label(g.label) == data), None)
+
+    def run_started(self, log: RunLog) -> None:
+        if self.live:  # a viewer is watching: lay out the runs known so far
+            self._send_blueprint()
 
     # public API
     def observer(self, label: str) -> Observer:
-        """An observer for :func:`~asv_jsbsim.simulation.simulate` that streams run ``label``."""
+        """An observer for :func:`~asv_jsbsim.sim.loop.simulate` that streams run ``label``."""
         if self.rec is None:
             return _NullObserver()
-        return self._runs.setdefault(label, _RunLog(self, label))
+        return self._runs.setdefault(label, RunLog(self, label))
 
     def log_result(self, result: RunResult, label: str | None = None) -> None:
         """Log a finished run in one go (only its unsent part if it was streamed already)."""
         if self.rec is None:
             return
         label = label or result.controller
-        log = self._runs.setdefault(label, _RunLog(self, label))
+        log = self._runs.setdefault(label, RunLog(self, label))
         if log.result is not result:
             log._begin(result)
         log.seen = max(log.seen, result.n_done)
         log.flush()
+
+    def log_distributions(self, values: Mapping[str, Mapping[str, Sequence[float | None]]],
+                          titles: Mapping[str, str] | None = None, bins: int = 30) -> None:
+        """Histograms of per-run results: ``values[metric][controller]`` (None and NaN are
+        skipped), one bar chart per metric with the controllers side by side."""
+        if self.rec is None:
+            return
+        for metric, per in values.items():
+            clean = {c: np.array([x for x in v if x is not None], float) for c, v in per.items()}
+            clean = {c: v[np.isfinite(v)] for c, v in clean.items()}
+            both = np.concatenate([v for v in clean.values()] or [np.zeros(0)])
+            if both.size == 0:
+                continue
+            edges = np.histogram_bin_edges(both, bins=bins)
+            width = float(edges[1] - edges[0]) or 1.0
+            centres = (edges[:-1] + edges[1:]) / 2
+            k = len(clean)
+            for i, (c, v) in enumerate(clean.items()):
+                counts = np.histogram(v, bins=edges)[0].astype(np.float64)
+                self.rec.log(f"/montecarlo/{slug(metric)}/{slug(c)}",
+                             rr.BarChart(counts, abscissa=centres + (i - (k - 1) / 2) * width / k,
+                                         widths=np.full(len(counts), 0.9 * width / k, np.float32),
+                                         color=self.base_colour(colour_key(c))),
+                             static=True)
+            self._metrics.append((slug(metric), (titles or {}).get(metric, metric)))
+
+    def log_summary(self, markdown: str) -> None:
+        """A Markdown text shown beside the runs (the Monte Carlo summary table)."""
+        if self.rec is None:
+            return
+        self.rec.log("/montecarlo/summary",
+                     rr.TextDocument(markdown, media_type=rr.MediaType.MARKDOWN), static=True)
+        self._summary = True
 
     def flush(self) -> None:
         """Send everything buffered by the observers."""
@@ -323,10 +288,12 @@ class Telemetry:
             log.flush()
 
     def close(self) -> Path | None:
-        """Flush and finish the recording; returns the .rrd path when saved, else None."""
+        """Flush, send the layout and finish the recording; returns the .rrd path when saved,
+        else None."""
         if self.rec is None:
             return None
         self.flush()
+        self._send_blueprint()
         try:
             self.rec.flush(timeout_sec=10.0)
         except RuntimeError as exc:  # gRPC viewer went away

@@ -349,6 +349,7 @@ def test_cli_records_nominal_and_worst_runs_when_telemetry_exists(tmp_path: Path
     class FakeTelemetry:
         def __init__(self, mode, **kw):
             self.path = kw["default_path"]
+            assert kw["layout"] == "montecarlo"
 
         def log_result(self, result, label):
             assert result.n_done > 0 and "theta" in result.channels

@@ -133,16 +133,19 @@ def _fmt_jsbsim_mc(s: dict) -> str:
 
 
 def _fmt_telemetry(s: dict) -> str:
+    lr = s["long_run"]
     return "\n".join([
         f"4. Telemetry ({s['plant']}, {s['controller']}, {s['samples']} samples, record on, "
         f"Rerun sink: {s['sink']}, best of {s['repeats']})",
-        f"  off {s['off_s']:.3f} s, on {s['on_s']:.3f} s (of which Telemetry() "
-        f"{s['on_create_s']:.3f} s and close() {s['on_close_s']:.3f} s), ratio "
-        f"{s['telemetry_overhead_ratio']:.3f}; .rrd {_f(s['rrd_bytes'], '.3g')} bytes",
-        f"  a {s['long_run']['duration_s']:g} s run: off {s['long_run']['off_s']:.3f} s, on "
-        f"{s['long_run']['on_s']:.3f} s, ratio {s['long_run']['ratio']:.3f}",
-        f"  extra wall time = {s['fixed_s'] * 1e3:.1f} ms fixed (open, blueprint, close) + "
-        f"{s['per_sample_us']:.2f} us per sample (Rerun encoding ~25 series)",
+        f"  a run in a command's recording: off {s['off_s']:.3f} s, on {s['on_s']:.3f} s, "
+        f"ratio {s['telemetry_overhead_ratio']:.3f}; .rrd {_f(s['rrd_bytes'], '.3g')} bytes",
+        f"  a {lr['duration_s']:g} s run: off {lr['off_s']:.3f} s, on {lr['on_s']:.3f} s, "
+        f"ratio {lr['ratio']:.3f}",
+        f"  once per recording: Telemetry() {s['on_create_s'] * 1e3:.1f} ms + close() "
+        f"{s['on_close_s'] * 1e3:.1f} ms (layout, flush, footer); a one-run command "
+        f"{s['single_run_ratio']:.3f} ({lr['single_run_ratio']:.3f} for {lr['duration_s']:g} s)",
+        f"  extra wall time per run = {s['per_run_s'] * 1e3:.2f} ms + "
+        f"{s['per_sample_us']:.3f} us per sample",
     ])
 
 

@@ -157,9 +157,13 @@ def bench_jsbsim_mc(cfg: BenchConfig = FULL, progress: Progress | None = None) -
 def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dict:
     """A recorded JSBSim run (LADRC-PPC, h = dt = 1 ms) with and without Rerun logging.
 
-    Off: ``simulate(record=True)``. On: ``Telemetry("save=<tmp>.rrd")`` + the same
-    ``simulate`` with its observer + ``close()`` (which flushes the recording to disk). The two
-    alternate in each repeat; ratio = best on / best off.
+    Off: ``simulate(record=True)``. On: the same ``simulate`` with a Telemetry observer, the run
+    being one of a command's recording (``save`` to a .rrd at the default rate; the run's own
+    styles, properties, decimation and chunks are in it, its last samples are sent before
+    ``simulate`` returns). The recording's open (``Telemetry()``) and ``close()`` (layout,
+    flush, footer) are timed apart: a command pays them once for all its runs. The two
+    alternate in each repeat; ratio = best on / best off; ``single_run_ratio`` adds open and
+    close (a command that flies one run).
     """
     from ..output.telemetry import Telemetry
 
@@ -168,7 +172,7 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     cmd = Step(amplitude_deg=1.0)
 
     def measure(dur: float, repeats: int, tmp: str) -> dict:
-        off, on, sizes, setup, close = [], [], [], [], []
+        off, on, sizes, setup, close, whole = [], [], [], [], [], []
         for rep in range(repeats):
             say(progress, f"telemetry: {dur:g} s runs, repeat {rep + 1}/{repeats}")
             t0 = now()
@@ -183,28 +187,32 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
             t2 = now()
             tel.close()
             t3 = now()
-            on.append(t3 - t0)
+            on.append(t2 - t1)
             setup.append(t1 - t0)
             close.append(t3 - t2)
+            whole.append(t3 - t0)
             sizes.append(path.stat().st_size if path.exists() else None)
         return {"duration_s": dur, "samples": round(dur / plant.h), "off_s": best(off),
                 "on_s": best(on), "on_create_s": best(setup), "on_close_s": best(close),
-                "rrd_bytes": sizes[-1], "ratio": best(on) / best(off)}
+                "rrd_bytes": sizes[-1], "ratio": best(on) / best(off),
+                "single_run_ratio": best(whole) / best(off)}
 
     dur = cfg.telemetry_duration_s
     with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp:
         short = measure(dur, cfg.telemetry_repeats, tmp)
         long = measure(5 * dur, max(1, cfg.telemetry_repeats - 1), tmp)
-    # extra wall time = fixed (open + close the recording) + per sample (encode and send)
+    # extra wall time per run = a part per run (styles, properties) + per sample (decimate and
+    # encode); the recording's open and close are fixed per command
     extra_s, extra_l = short["on_s"] - short["off_s"], long["on_s"] - long["off_s"]
     per_sample = (extra_l - extra_s) / (long["samples"] - short["samples"])
     return {
         "plant": "jsbsim", "controller": "ladrc_ppc", "duration_s": dur,
         "samples": short["samples"], "repeats": cfg.telemetry_repeats,
-        "sink": "save (.rrd file)", "off_s": short["off_s"], "on_s": short["on_s"],
-        "on_create_s": short["on_create_s"], "on_close_s": short["on_close_s"],
-        "rrd_bytes": short["rrd_bytes"], "long_run": long,
-        "fixed_s": extra_s - per_sample * short["samples"], "per_sample_us": per_sample * 1e6,
+        "sink": "save (.rrd file), default rate", "off_s": short["off_s"],
+        "on_s": short["on_s"], "on_create_s": short["on_create_s"],
+        "on_close_s": short["on_close_s"], "rrd_bytes": short["rrd_bytes"], "long_run": long,
+        "per_run_s": extra_s - per_sample * short["samples"], "per_sample_us": per_sample * 1e6,
+        "fixed_s": short["on_create_s"] + short["on_close_s"],
+        "single_run_ratio": short["single_run_ratio"],
         "telemetry_overhead_ratio": short["ratio"],
     }
-

@@ -64,12 +64,8 @@ def scenario_and_controllers(name: str, controller: str | None) -> tuple[Scenari
     return sc, controller_names(sc, controller)
 
 
-def _rate(text: str | None) -> float | None:
-    """``--rerun-rate``: Hz (> 0), or ``full`` for every sample."""
-    from ..output.telemetry import DEFAULT_RATE_HZ
-
-    if text is None:
-        return DEFAULT_RATE_HZ
+def _rate(text: str) -> float | None:
+    """``--rerun-rate``: Hz (> 0), or ``full`` (None: every sample)."""
     if text.strip().lower() in ("full", "all"):
         return None
     try:
@@ -100,9 +96,10 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
         raise UsageError(f"--rerun: {err}") from None
     if realtime and parsed.kind == "save":
         log.warning("--realtime paces a live view; with --rerun save it only slows the run")
-    rate = _rate(getattr(args, "rerun_rate", None))
+    rate = getattr(args, "rerun_rate", None)
+    extra = {} if rate is None else {"rate_hz": _rate(rate)}
     return Telemetry(parsed, recording_name=name, default_path=out / f"{name}.rrd",
-                     realtime=realtime, layout=layout, rate_hz=rate)
+                     realtime=realtime, layout=layout, **extra)
 
 
 def progress_printer(stream=None) -> Callable[[str, int, int], None]:

@@ -8,7 +8,8 @@ The recording is served by the stock ``rerun --serve-web`` (bound to 127.0.0.1, 
 Chromium runs headless with software WebGL (SwiftShader) and the viewer's ``renderer=webgl``,
 driven over the DevTools protocol on a pipe (no extra Python packages). The wait before the
 screenshot is real time: the viewer renders only while time passes, a virtual-time screenshot
-comes out blank. ``--tab NAME`` clicks a tab before the screenshot (repeatable).
+comes out blank. ``--click X,Y`` clicks there (page pixels) once the viewer has loaded, e.g. on
+a tab, and takes the screenshot after that.
 """
 
 from __future__ import annotations
@@ -147,7 +148,10 @@ class DevTools:
             "result", {}).get("value")
 
     def click(self, x: float, y: float) -> None:
+        """Move there, press and release (egui wants to see the pointer arrive first)."""
+        self.call("Input.dispatchMouseEvent", {"type": "mouseMoved", "x": x, "y": y})
         for kind in ("mousePressed", "mouseReleased"):
+            time.sleep(0.3)
             self.call("Input.dispatchMouseEvent", {"type": kind, "x": x, "y": y,
                                                    "button": "left", "clickCount": 1})
 
@@ -197,7 +201,8 @@ def serve_file(rrd: Path) -> tuple[http.server.ThreadingHTTPServer, str]:
 
 
 def shoot(rrd: Path, png: Path, *, size: tuple[int, int], wait_s: float, chromium: str,
-          settle_s: float = 0.0, max_wait_s: float = 300.0, url_only: bool = False) -> None:
+          settle_s: float = 0.0, max_wait_s: float = 300.0, clicks: list[tuple[float, float]] = (),
+          url_only: bool = False) -> None:
     """Serve ``rrd`` and the web viewer on 127.0.0.1, load it in Chromium, screenshot it."""
     httpd, file_url = serve_file(rrd.resolve())
     web = free_port()
@@ -225,6 +230,11 @@ def shoot(rrd: Path, png: Path, *, size: tuple[int, int], wait_s: float, chromiu
                     shot, last = dt.screenshot(), shot
                     if shot == last:
                         break
+                for x, y in clicks:
+                    dt.click(x, y)
+                    time.sleep(max(settle_s, 5.0))
+                if clicks:
+                    shot = dt.screenshot()
                 png.write_bytes(shot)
                 for line in dt.console:
                     if "panic" in line.lower() or "error" in line.lower():
@@ -251,6 +261,8 @@ def main() -> int:
                          "(default 10)")
     ap.add_argument("--max-wait", type=float, default=300.0, metavar="S",
                     help="give up settling after S seconds in all (default 300)")
+    ap.add_argument("--click", action="append", default=[], metavar="X,Y",
+                    help="click at page pixel X,Y after loading (e.g. on a tab); repeatable")
     ap.add_argument("--chromium", default=shutil.which("chromium") or "/usr/bin/chromium",
                     help="the Chromium executable (default: chromium on PATH)")
     ap.add_argument("--serve-only", action="store_true",
@@ -262,7 +274,9 @@ def main() -> int:
         sys.exit("rerun_screenshot: give the PNG path (or --serve-only)")
     w, _, h = args.size.partition("x")
     shoot(args.rrd, args.png, size=(int(w), int(h)), wait_s=args.wait, chromium=args.chromium,
-          settle_s=args.settle, max_wait_s=args.max_wait, url_only=args.serve_only)
+          settle_s=args.settle, max_wait_s=args.max_wait,
+          clicks=[tuple(float(v) for v in c.split(",")) for c in args.click],
+          url_only=args.serve_only)
     return 0
 
 

@@ -359,7 +359,7 @@ def test_cli_records_nominal_and_worst_runs_when_telemetry_exists(tmp_path: Path
             assert "μ" in markdown
 
         def log_distributions(self, values, titles):
-            assert set(values) == set(titles) and all(values[k] for k in values)
+            assert set(values) <= set(titles) and all(values[k] for k in values)
 
         def close(self):
             return self.path

@@ -324,6 +324,7 @@ def test_comparison_layout_one_tab_per_group_same_colours(tmp_path):
         bp["ContainerBlueprint:display_name"])
     assert "case1 · reduced: θ (deg)" in bp["ViewBlueprint:display_name"]
     assert static_names(path, "/pitch/theta/case2/jsbsim/ladrc") == ["θ ladrc"]
+    assert len(RrdReader(path).blueprints()) == 1  # rewritten with the final layout in front
     verify(path)
 
 
@@ -372,7 +373,7 @@ def test_montecarlo_layout_histograms_summary_and_selected_runs(tmp_path):
             counts = rb.column("BarChart:values").to_pylist()[0][0]["buffer"]
     assert sum(counts) == 3  # None and NaN skipped
     bp = blueprint_of(path)
-    assert "AV (deg)" in bp["ViewBlueprint:display_name"]
+    assert "ladrc: AV (deg)" in bp["ViewBlueprint:display_name"]
     assert static_names(path, "/pitch/theta/ladrc/nominal") == ["θ ladrc nominal"]
     verify(path)
 

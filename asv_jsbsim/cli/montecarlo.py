@@ -93,9 +93,8 @@ def _client(address: str):
         raise UsageError(f"--scheduler {address}: cannot connect ({err})") from None
 
 
-#: Per-run results shown as histograms in the recording: key → title.
-HISTOGRAMS = {"ct_s": "CT (s)", "ct_1e-3_s": "CT at 1e-3 deg (s)", "av_deg": "AV (deg)",
-              "sd_deg": "SD (deg)", "acc_deg2_s": "ACC (deg²·s)"}
+#: Per-run results shown as histograms in the recording (Table 3's indexes): key → title.
+HISTOGRAMS = {"ct_s": "CT (s)", "av_deg": "AV (deg)", "acc_deg2_s": "ACC (deg²·s)"}
 
 
 def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str],
@@ -110,8 +109,14 @@ def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str]
         ok = [r for r in latest_rows(rows, summary["runs"], names) if r["status"] == "ok"]
         tel.log_summary(f"# {sc.name} on {plant}, N = {summary['runs']}\n\n"
                         + table3(summary, names, markdown=True))
-        tel.log_distributions({k: {n: [r["metrics"].get(k) for r in ok if r["controller"] == n]
-                                   for n in names} for k in HISTOGRAMS}, HISTOGRAMS)
+        values = {k: {n: [r["metrics"].get(k) for r in ok if r["controller"] == n]
+                      for n in names} for k in HISTOGRAMS}
+        if not any(x is not None for v in values["ct_s"].values() for x in v):
+            # CT at 1e-6 deg never reached (JSBSim): CT at 1e-3 deg instead
+            values = {"ct_1e-3_s": {n: [r["metrics"].get("ct_1e-3_s") for r in ok
+                                        if r["controller"] == n] for n in names},
+                      **{k: v for k, v in values.items() if k != "ct_s"}}
+        tel.log_distributions(values, {**HISTOGRAMS, "ct_1e-3_s": "CT at 1e-3 deg (s)"})
         for name in names:
             tel.log_result(simulate_runs(sc, plant, name, [RunSpec(-1, 0, {})], record=True),
                            f"{name}/nominal")

@@ -190,18 +190,20 @@ def _montecarlo(runs: Sequence[RunView], metrics: Sequence[tuple[str, str]],
     left = []
     if summary:
         left.append(rrb.TextDocumentView(origin="/montecarlo/summary", name="Summary (Table 3)"))
-    if metrics:
+    if metrics:  # rows: metrics, columns: controllers (each binned over its own range)
+        columns = len(dict.fromkeys(key.rpartition("/")[2] for key, _ in metrics))
         left.append(rrb.Grid(*[rrb.BarChartView(origin=f"/montecarlo/{key}", name=title,
-                                                plot_legend=rrb.PlotLegend(
-                                                    corner=rrb.components.Corner2D.RightTop))
-                              for key, title in metrics], name="Distributions over the runs"))
+                                                plot_legend=rrb.PlotLegend(visible=False))
+                               for key, title in metrics], grid_columns=columns,
+                             name="Distributions over the runs"))
     right = _views(_ts("pitch", runs, "Selected runs: θ and command (deg)"),
                    _ts("error", runs, "Selected runs: e and ±ρ (deg)"),
                    _ts("elevator", runs, "Selected runs: δ_cmd, δ (deg)"))
+    plots = rrb.Vertical(*right, row_shares=[3, 2, 2][:len(right)])  # room for the legend
     if not left:
-        return rrb.Vertical(*right)
-    return rrb.Horizontal(rrb.Vertical(*left, row_shares=[2, 3][-len(left):]),
-                          rrb.Vertical(*right), column_shares=[2, 3])
+        return plots
+    return rrb.Horizontal(rrb.Vertical(*left, row_shares=[2, 3][-len(left):]), plots,
+                          column_shares=[2, 3])
 
 
 def blueprint(kind: str, runs: Sequence[RunView], *,

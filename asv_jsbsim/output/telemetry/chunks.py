@@ -3,7 +3,7 @@ that carry them, built straight from NumPy arrays."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pyarrow as pa
@@ -12,7 +12,7 @@ from rerun.chunk import Chunk
 
 from .layout import TIMELINE
 
-__all__ = ["NsTime", "keep_indices", "scalar_chunk", "static_style_chunks"]
+__all__ = ["NsTime", "keep_indices", "scalar_chunk", "static_chunks"]
 
 _SCALARS = rr.Scalars.descriptor_scalars()
 
@@ -30,20 +30,26 @@ def keep_indices(values: np.ndarray, step: int) -> np.ndarray:
     n = values.shape[0]
     if step <= 1 or n <= 2:
         return np.arange(n)
-    v = values.reshape(n, -1)
+    v = values.reshape(n, -1).T  # (K, n): buckets along the last axis
     nb = -(-n // step)
-    if nb * step > n:  # pad the last bucket with its last row (never selected before it)
-        v = np.concatenate([v, np.repeat(v[-1:], nb * step - n, axis=0)])
-    blocks = v.reshape(nb, step, -1)
+    if nb * step > n:  # pad the last bucket with its last value (never selected before it)
+        v = np.concatenate([v, np.repeat(v[:, -1:], nb * step - n, axis=1)], axis=1)
+    blocks = np.ascontiguousarray(v).reshape(-1, nb, step)
     with np.errstate(invalid="ignore"):
-        lo, hi = blocks.argmin(axis=1), blocks.argmax(axis=1)
-    base = (np.arange(nb) * step)[:, None]
-    idx = np.unique(np.concatenate([lo + base, hi + base, [[0], [n - 1]]], axis=None))
-    idx = idx[idx < n]
+        lo, hi = blocks.argmin(axis=2), blocks.argmax(axis=2)  # (K, nb), first occurrences
+    if lo.shape[0] == 1:  # per bucket in time order; the buckets are in order
+        cand = np.column_stack([np.minimum(lo[0], hi[0]), np.maximum(lo[0], hi[0])])
+    else:
+        cand = np.sort(np.concatenate([lo, hi]).T, axis=1)
+    idx = (cand + (np.arange(nb) * step)[:, None]).ravel()
+    idx = idx[np.concatenate([[True], idx[1:] != idx[:-1]])]
+    if idx[-1] != n - 1:  # (first occurrences: never in the padding)
+        idx = np.concatenate([idx, [n - 1]])
     if idx.size > 2:
         f = values.reshape(n, -1)[idx].astype(np.float32)
-        same = np.all(f[1:-1] == f[:-2], axis=1) & np.all(f[1:-1] == f[2:], axis=1)
-        idx = idx[np.concatenate([[True], ~same, [True]])]
+        same = np.all((f[1:-1] == f[:-2]) & (f[1:-1] == f[2:]), axis=1)
+        if same.any():
+            idx = idx[np.concatenate([[True], ~same, [True]])]
     return idx
 
 
@@ -85,11 +91,18 @@ def scalar_chunk(path: str, t_ns: np.ndarray, values: np.ndarray) -> Chunk:
     return Chunk.from_columns(path, [NsTime(t_ns)], [_Scalars(values)])
 
 
-def _meta(path: str, component: str, ctype: str) -> dict[bytes, bytes]:
-    return {b"rerun:entity_path": path.encode(), b"rerun:kind": b"data",
-            b"rerun:archetype": b"rerun.archetypes.SeriesLines",
-            b"rerun:component": f"SeriesLines:{component}".encode(),
-            b"rerun:component_type": ctype.encode()}
+_ONE_ROW: dict[int, pa.Array] = {}
+_STYLE = (("names", "rerun.components.Name"), ("colors", "rerun.components.Color"),
+          ("widths", "rerun.components.StrokeWidth"),
+          ("interpolation_mode", "rerun.components.InterpolationMode"))
+
+
+def _one_row(values: pa.Array) -> pa.ListArray:
+    n = len(values)
+    off = _ONE_ROW.get(n)
+    if off is None:
+        off = _ONE_ROW[n] = pa.array([0, n], pa.int32())
+    return pa.ListArray.from_arrays(off, values)
 
 
 def _rgba(c: Sequence[int]) -> int:
@@ -97,29 +110,41 @@ def _rgba(c: Sequence[int]) -> int:
     return (r << 24) | (g << 16) | (b << 8) | (a[0] if a else 255)
 
 
-def _one_row(values: pa.Array) -> pa.ListArray:
-    return pa.ListArray.from_arrays(pa.array([0, len(values)], pa.int32()), values)
+def static_chunks(styles: Sequence[tuple[str, Sequence[str], Sequence[Sequence[int]], float,
+                                         bool]],
+                  properties: Mapping[str, Mapping[str, str]] | None = None) -> list[Chunk]:
+    """Static ``SeriesLines`` of many entities and recording properties, as one record batch.
 
-
-def static_style_chunks(styles: Sequence[tuple[str, Sequence[str], Sequence[Sequence[int]],
-                                                float, bool]]) -> list[Chunk]:
-    """Static ``SeriesLines`` (names, colours, widths, step interpolation) of many entities,
-    built as one record batch: ``styles`` holds (path, names, colours, width, step)."""
-    fields, arrays = [], []
-    for path, names, colours, width, step in styles:
-        k = len(names)
-        cols = [("names", "rerun.components.Name", pa.array(list(names), pa.utf8())),
-                ("colors", "rerun.components.Color",
-                 pa.array([_rgba(c) for c in colours], pa.uint32())),
-                ("widths", "rerun.components.StrokeWidth", pa.array([width] * k, pa.float32()))]
-        if step:
-            cols.append(("interpolation_mode", "rerun.components.InterpolationMode",
-                         pa.array([2], pa.uint8())))  # StepAfter
-        for comp, ctype, arr in cols:
-            fields.append(pa.field(f"{path}:SeriesLines:{comp}", pa.list_(arr.type),
-                                   metadata=_meta(path, comp, ctype)))
-            arrays.append(_one_row(arr))
-    if not fields:
+    ``styles`` holds (entity path, names, colours, width, step interpolation); ``properties``
+    maps a name to text values (shown under ``/__properties/NAME``, as ``send_property`` does).
+    """
+    if not styles and not properties:
         return []
+    k = [len(st[1]) for st in styles]
+    starts = np.concatenate([[0], np.cumsum(k)]).tolist()
+    names = pa.array([n for st in styles for n in st[1]], pa.utf8())
+    colours = pa.array([_rgba(c) for st in styles for c in st[2]], pa.uint32())
+    widths = pa.array([st[3] for st in styles for _ in st[1]], pa.float32())
+    step = pa.array([2], pa.uint8())  # InterpolationMode.StepAfter
+    fields, arrays = [], []
+    for i, (path, *_, stepped) in enumerate(styles):
+        a, n = starts[i], k[i]
+        ent = path.encode()
+        data = [names.slice(a, n), colours.slice(a, n), widths.slice(a, n)]
+        for (comp, ctype), arr in zip(_STYLE, [*data, step] if stepped else data,
+                                      strict=False):
+            fields.append(pa.field(f"{path}:SeriesLines:{comp}", pa.list_(arr.type), metadata={
+                b"rerun:entity_path": ent, b"rerun:kind": b"data",
+                b"rerun:archetype": b"rerun.archetypes.SeriesLines",
+                b"rerun:component": f"SeriesLines:{comp}".encode(),
+                b"rerun:component_type": ctype.encode()}))
+            arrays.append(_one_row(arr))
+    for name, values in (properties or {}).items():
+        ent = f"/__properties/{name}"
+        for key, value in values.items():
+            fields.append(pa.field(f"{ent}:{key}", pa.list_(pa.utf8()), metadata={
+                b"rerun:entity_path": ent.encode(), b"rerun:kind": b"data",
+                b"rerun:component": key.encode()}))
+            arrays.append(_one_row(pa.array([value], pa.utf8())))
     return Chunk.from_record_batch(pa.RecordBatch.from_arrays(arrays, schema=pa.schema(fields)),
                                    index=None)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
 
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
@@ -124,9 +125,11 @@ class Telemetry:
         if why:
             say(f"{why}; saving the recording to {self.path} instead "
                  f"(open it with `rerun {self.path}`)")
-        # a first layout now (a viewer opening the file sees it while the data load), the
-        # final one, which knows the runs, in close()
-        self.rec.save(self.path, default_blueprint=blueprint(self.layout, []))
+        # one run: a first layout now (a viewer opening the file sees it while the data load)
+        # and the final one, which knows the runs, in close(); the other layouts differ too
+        # much from a first guess: close() rewrites the file with the final layout in front
+        first = blueprint(self.layout, []) if self.layout == "run" else None
+        self.rec.save(self.path, default_blueprint=first)
 
     def _open_sink(self) -> None:
         m, rec = self.mode, self.rec
@@ -169,11 +172,25 @@ class Telemetry:
         say(f"Rerun web viewer: {self.web_url}  "
              f"(native viewer: `rerun --connect {self.grpc_url}`)")
 
+    def _blueprint(self) -> rrb.Blueprint:
+        views = [log.view() for log in self._runs.values() if log.result is not None]
+        return blueprint(self.layout, views, metrics=self._metrics, summary=self._summary)
+
     def _send_blueprint(self) -> None:
         assert self.rec is not None
-        views = [log.view() for log in self._runs.values() if log.result is not None]
-        bp = blueprint(self.layout, views, metrics=self._metrics, summary=self._summary)
-        self.rec.send_blueprint(bp, make_active=True, make_default=True)
+        self.rec.send_blueprint(self._blueprint(), make_active=True, make_default=True)
+
+    def _layout_in_front(self) -> None:
+        """Rewrite the saved file as its layout followed by its data: the viewer shows the
+        final layout, paused at t = 0, from the first chunk on."""
+        assert self.path is not None and self.rec is not None
+        src, tmp = self.path, self.path.with_name(f".{self.path.name}.tmp")
+        out = rr.RecordingStream(self.rec.get_application_id() or APP_ID,
+                                 recording_id=self.rec.get_recording_id())
+        out.save(tmp, default_blueprint=self._blueprint())
+        rr.send_chunks(RrdReader(src).stream(), recording=out)
+        out.disconnect()
+        os.replace(tmp, src)
 
     # what the run logs ask
     def decimation(self, h: float) -> int:
@@ -250,29 +267,30 @@ class Telemetry:
         log.flush()
 
     def log_distributions(self, values: Mapping[str, Mapping[str, Sequence[float | None]]],
-                          titles: Mapping[str, str] | None = None, bins: int = 30) -> None:
-        """Histograms of per-run results: ``values[metric][controller]`` (None and NaN are
-        skipped), one bar chart per metric with the controllers side by side."""
+                          titles: Mapping[str, str] | None = None, bins: int = 20) -> None:
+        """Histograms of per-run results, ``values[metric][controller]`` (None and NaN are
+        skipped): one bar chart per metric and controller, binned over its own range."""
         if self.rec is None:
             return
         for metric, per in values.items():
-            clean = {c: np.array([x for x in v if x is not None], float) for c, v in per.items()}
-            clean = {c: v[np.isfinite(v)] for c, v in clean.items()}
-            both = np.concatenate([v for v in clean.values()] or [np.zeros(0)])
-            if both.size == 0:
-                continue
-            edges = np.histogram_bin_edges(both, bins=bins)
-            width = float(edges[1] - edges[0]) or 1.0
-            centres = (edges[:-1] + edges[1:]) / 2
-            k = len(clean)
-            for i, (c, v) in enumerate(clean.items()):
-                counts = np.histogram(v, bins=edges)[0].astype(np.float64)
-                self.rec.log(f"/montecarlo/{slug(metric)}/{slug(c)}",
-                             rr.BarChart(counts, abscissa=centres + (i - (k - 1) / 2) * width / k,
-                                         widths=np.full(len(counts), 0.9 * width / k, np.float32),
+            for c, v in per.items():
+                x = np.array([np.nan if a is None else a for a in v], float)
+                x = x[np.isfinite(x)]
+                if x.size == 0:
+                    continue
+                lo, hi = float(x.min()), float(x.max())
+                pad = 0.5 * (hi - lo) / bins if hi > lo else 0.5 * max(abs(lo), 1e-9)
+                counts, edges = np.histogram(x, bins=bins, range=(lo - pad, hi + pad))
+                key = f"{slug(metric)}/{slug(c)}"
+                self.rec.log(f"/montecarlo/{key}",
+                             rr.BarChart(counts.astype(np.float64),
+                                         abscissa=(edges[:-1] + edges[1:]) / 2,
+                                         widths=np.full(bins, 0.9 * (edges[1] - edges[0]),
+                                                        np.float32),
                                          color=self.base_colour(colour_key(c))),
                              static=True)
-            self._metrics.append((slug(metric), (titles or {}).get(metric, metric)))
+                title = (titles or {}).get(metric, metric)
+                self._metrics.append((key, f"{c}: {title}"))
 
     def log_summary(self, markdown: str) -> None:
         """A Markdown text shown beside the runs (the Monte Carlo summary table)."""
@@ -293,12 +311,16 @@ class Telemetry:
         if self.rec is None:
             return None
         self.flush()
-        self._send_blueprint()
+        rewrite = self.mode.kind == "save" and self.layout != "run"
+        if not rewrite:
+            self._send_blueprint()
         try:
             self.rec.flush(timeout_sec=10.0)
         except RuntimeError as exc:  # gRPC viewer went away
             say(f"could not deliver all telemetry: {exc}")
         self.rec.disconnect()
+        if rewrite:
+            self._layout_in_front()
         self.rec = None
         if self.server is not None:
             if self.keep_serving:

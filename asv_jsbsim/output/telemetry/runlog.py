@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -10,9 +11,10 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import Chunk
 
+from ...files import jsonable
 from ...sim.loop import RunResult
 from .blueprints import RunView
-from .chunks import NsTime, keep_indices, scalar_chunk, static_style_chunks
+from .chunks import NsTime, keep_indices, scalar_chunk, static_chunks
 from .layout import Series, entity_label, group_of, series_for
 from .vehicle import ATTITUDE_RATE_HZ, euler_to_quaternion_xyzw, vehicle_mesh
 
@@ -65,16 +67,15 @@ class RunLog:
             self.data = lab
         self.vehicle = (first is None and tel.layout == "run"
                         and ("theta" in result.channels or "theta_abs_deg" in result.channels))
-        rr.send_chunks(static_style_chunks([(s.path, s.names, s.colours, s.width,
-                                             s.step_interpolation) for s in self.series]),
+        props = {lab.replace("/", "."): {k: json.dumps(jsonable(v), sort_keys=True)
+                                          for k, v in result.params.items()}}
+        rr.send_chunks(static_chunks([(s.path, s.names, s.colours, s.width,
+                                       s.step_interpolation) for s in self.series],
+                                     props if first is None else None),
                        recording=rec)
         if self.vehicle:
             rec.log(f"/vehicle/{lab}", rr.TransformAxes3D(1.5), static=True)
             rec.log(f"/vehicle/{lab}/body", vehicle_mesh(colour), static=True)
-        props = {k: v for k, v in _flatten(result.params).items()
-                 if isinstance(v, (bool, int, float, str))}
-        if props and first is None:
-            rec.send_property(lab.replace("/", "."), rr.AnyValues(**props))
         tel.run_started(self)
 
     def on_chunk(self, result: RunResult, k0: int, k1: int) -> None:
@@ -156,13 +157,3 @@ class RunLog:
         return RunView(entity_label(self.label), self.data, group_of(self.label), self.display,
                        panels, values, self.vehicle)
 
-
-def _flatten(d: dict, prefix: str = "") -> dict:
-    out: dict = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{key}."))
-        else:
-            out[key] = v
-    return out

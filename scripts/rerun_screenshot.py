@@ -150,10 +150,11 @@ class DevTools:
     def click(self, x: float, y: float) -> None:
         """Move there, press and release (egui wants to see the pointer arrive first)."""
         self.call("Input.dispatchMouseEvent", {"type": "mouseMoved", "x": x, "y": y})
-        for kind in ("mousePressed", "mouseReleased"):
-            time.sleep(0.3)
+        for kind, buttons in (("mousePressed", 1), ("mouseReleased", 0)):
+            time.sleep(1.0)  # a software-rendered frame can take that long
             self.call("Input.dispatchMouseEvent", {"type": kind, "x": x, "y": y,
-                                                   "button": "left", "clickCount": 1})
+                                                   "button": "left", "buttons": buttons,
+                                                   "clickCount": 1})
 
     def screenshot(self) -> bytes:
         return base64.b64decode(self.call("Page.captureScreenshot", {"format": "png"})["data"])

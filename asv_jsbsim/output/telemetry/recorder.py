@@ -187,10 +187,14 @@ class Telemetry:
         src, tmp = self.path, self.path.with_name(f".{self.path.name}.tmp")
         out = rr.RecordingStream(self.rec.get_application_id() or APP_ID,
                                  recording_id=self.rec.get_recording_id())
-        out.save(tmp, default_blueprint=self._blueprint())
-        rr.send_chunks(RrdReader(src).stream(), recording=out)
-        out.disconnect()
-        os.replace(tmp, src)
+        try:
+            out.save(tmp, default_blueprint=self._blueprint())
+            rr.send_chunks(RrdReader(src).stream(), recording=out)
+            out.disconnect()
+            os.replace(tmp, src)
+        except (OSError, ValueError, RuntimeError) as exc:  # keep the file as written
+            say(f"could not put the layout in front of {src} ({exc}); the viewer lays it out")
+            tmp.unlink(missing_ok=True)
 
     # what the run logs ask
     def decimation(self, h: float) -> int:

@@ -15,7 +15,7 @@ from ...files import jsonable
 from ...sim.loop import RunResult
 from .blueprints import RunView
 from .chunks import NsTime, keep_indices, scalar_chunk, static_chunks
-from .layout import Series, entity_label, group_of, series_for
+from .layout import Series, colour_key, entity_label, group_of, series_for
 from .vehicle import ATTITUDE_RATE_HZ, euler_to_quaternion_xyzw, vehicle_mesh
 
 if TYPE_CHECKING:
@@ -60,6 +60,10 @@ class RunLog:
         first = tel.first_log_of(result, self)
         self.series = series_for(result, self.label, colour, display=self.display, run=tel.run,
                                  with_command=own_cmd)
+        if tel.layout == "validation" and colour_key(self.label) == "reduced":
+            for s in self.series:  # a wide translucent band: JSBSim's line shows in it, above
+                if s.panel != "command":  # or below, and leaves it where the plants differ
+                    s.width, s.colours = 6.0, [(*c[:3], 90) for c in s.colours]
         if first is not None:  # the very same run, logged already under another label
             self.data = first.data
             self.series = [s for s in self.series if s.panel == "command"]

@@ -4,12 +4,12 @@
     .venv/bin/python scripts/rerun_screenshot.py out/run/case1_nominal-jsbsim.rrd shot.png
     .venv/bin/python scripts/rerun_screenshot.py rec.rrd shot.png --size 1600x1000 --wait 25
 
-The recording is served by the stock ``rerun --serve-web`` (bound to 127.0.0.1, free ports);
-Chromium runs headless with software WebGL (SwiftShader) and the viewer's ``renderer=webgl``,
-driven over the DevTools protocol on a pipe (no extra Python packages). The wait before the
-screenshot is real time: the viewer renders only while time passes, a virtual-time screenshot
-comes out blank. ``--click X,Y`` clicks there (page pixels) once the viewer has loaded, e.g. on
-a tab, and takes the screenshot after that.
+The file is served over HTTP and the web viewer by the stock ``rerun --serve-web URL``, both on
+127.0.0.1 and free ports. Chromium runs headless with software WebGL (SwiftShader) and the
+viewer's ``renderer=webgl``, driven over the DevTools protocol on a pipe (no extra Python
+packages). The waits are real time: the viewer renders only while time passes, a virtual-time
+screenshot comes out blank. Screenshots are repeated until two in a row are equal (loaded and
+drawn). The first tab of a layout is what the screenshot shows.
 """
 
 from __future__ import annotations
@@ -143,19 +143,6 @@ class DevTools:
         self.call("Runtime.enable")
         self.call("Page.navigate", {"url": url})
 
-    def evaluate(self, js: str):
-        return self.call("Runtime.evaluate", {"expression": js, "returnByValue": True}).get(
-            "result", {}).get("value")
-
-    def click(self, x: float, y: float) -> None:
-        """Move there, press and release (egui wants to see the pointer arrive first)."""
-        self.call("Input.dispatchMouseEvent", {"type": "mouseMoved", "x": x, "y": y})
-        for kind, buttons in (("mousePressed", 1), ("mouseReleased", 0)):
-            time.sleep(1.0)  # a software-rendered frame can take that long
-            self.call("Input.dispatchMouseEvent", {"type": kind, "x": x, "y": y,
-                                                   "button": "left", "buttons": buttons,
-                                                   "clickCount": 1})
-
     def screenshot(self) -> bytes:
         return base64.b64decode(self.call("Page.captureScreenshot", {"format": "png"})["data"])
 
@@ -201,8 +188,19 @@ def serve_file(rrd: Path) -> tuple[http.server.ThreadingHTTPServer, str]:
     return httpd, f"http://127.0.0.1:{httpd.server_address[1]}/{urllib.parse.quote(rrd.name)}"
 
 
+def palette(png: Path, colors: int) -> None:
+    """Rewrite ``png`` with a palette of ``colors`` colours (a screenshot: ~3× smaller)."""
+    try:
+        from PIL import Image
+    except ImportError:
+        return
+    with Image.open(png) as im:
+        small = im.convert("RGB").quantize(colors=colors)
+    small.save(png, optimize=True)
+
+
 def shoot(rrd: Path, png: Path, *, size: tuple[int, int], wait_s: float, chromium: str,
-          settle_s: float = 0.0, max_wait_s: float = 300.0, clicks: list[tuple[float, float]] = (),
+          settle_s: float = 0.0, max_wait_s: float = 300.0, colors: int = 256,
           url_only: bool = False) -> None:
     """Serve ``rrd`` and the web viewer on 127.0.0.1, load it in Chromium, screenshot it."""
     httpd, file_url = serve_file(rrd.resolve())
@@ -231,14 +229,12 @@ def shoot(rrd: Path, png: Path, *, size: tuple[int, int], wait_s: float, chromiu
                     shot, last = dt.screenshot(), shot
                     if shot == last:
                         break
-                for x, y in clicks:
-                    dt.click(x, y)
-                    time.sleep(max(settle_s, 5.0))
-                if clicks:
-                    shot = dt.screenshot()
                 png.write_bytes(shot)
-                for line in dt.console:
-                    if "panic" in line.lower() or "error" in line.lower():
+                if colors:
+                    palette(png, colors)
+                for line in dt.console:  # (the examples list needs the internet: not shown)
+                    if "panic" in line.lower() or ("error" in line.lower()
+                                                   and "Failed to fetch" not in line):
                         print(f"  console: {line[:300]}", file=sys.stderr)
                 print(f"{png}: {png.stat().st_size / 1e3:.0f} kB after "
                       f"{time.monotonic() - t0:.1f} s", file=sys.stderr)
@@ -262,8 +258,8 @@ def main() -> int:
                          "(default 10)")
     ap.add_argument("--max-wait", type=float, default=300.0, metavar="S",
                     help="give up settling after S seconds in all (default 300)")
-    ap.add_argument("--click", action="append", default=[], metavar="X,Y",
-                    help="click at page pixel X,Y after loading (e.g. on a tab); repeatable")
+    ap.add_argument("--colors", type=int, default=256,
+                    help="save with a palette of this many colours (default 256; 0: full RGB)")
     ap.add_argument("--chromium", default=shutil.which("chromium") or "/usr/bin/chromium",
                     help="the Chromium executable (default: chromium on PATH)")
     ap.add_argument("--serve-only", action="store_true",
@@ -275,8 +271,7 @@ def main() -> int:
         sys.exit("rerun_screenshot: give the PNG path (or --serve-only)")
     w, _, h = args.size.partition("x")
     shoot(args.rrd, args.png, size=(int(w), int(h)), wait_s=args.wait, chromium=args.chromium,
-          settle_s=args.settle, max_wait_s=args.max_wait,
-          clicks=[tuple(float(v) for v in c.split(",")) for c in args.click],
+          settle_s=args.settle, max_wait_s=args.max_wait, colors=args.colors,
           url_only=args.serve_only)
     return 0
 

@@ -337,14 +337,14 @@ def test_a_run_logged_twice_is_stored_once(tmp_path):
                    layout="validation") as tel:
         for conf in ("paper_assumptions", "gravity"):
             tel.observer(f"short/{conf}/reduced").on_chunk(ladrc, 0, ladrc.n_done)
-    ents = entities(path)
-    assert "/pitch/theta/short/paper_assumptions/reduced" in ents
-    assert "/pitch/theta/short/gravity/reduced" not in ents
+    ents = entities(path)  # scenario/plant/configuration: JSBSim is drawn before
+    assert "/pitch/theta/short/reduced/paper_assumptions" in ents
+    assert "/pitch/theta/short/reduced/gravity" not in ents
     assert "/pitch/command/short/gravity" in ents  # each configuration keeps its command
     bp = blueprint_of(path)
     assert "gravity: θ" in bp["ViewBlueprint:display_name"]
     queries = bp["ViewContents:query"]
-    assert queries.count("+ /pitch/theta/short/paper_assumptions/reduced") == 2
+    assert queries.count("+ /pitch/theta/short/reduced/paper_assumptions") == 2
     verify(path)
 
 

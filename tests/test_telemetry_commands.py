@@ -58,8 +58,8 @@ def test_validate_writes_a_verified_recording(tmp_path: Path):
     assert main(["validate", "--scenario", str(_short(tmp_path, 0.3)), "--configuration",
                  "pitch_damping", "--no-sweep", "--no-numerics", "--out", str(out)]) == 0
     ents = verify(out / "validation.rrd")
-    assert {"/pitch/theta/short/full/jsbsim", "/pitch/theta/short/paper_assumptions/reduced",
-            "/pitch/theta/short/paper_assumptions/jsbsim"} <= ents
+    assert {"/pitch/theta/short/jsbsim/full", "/pitch/theta/short/reduced/paper_assumptions",
+            "/pitch/theta/short/jsbsim/paper_assumptions"} <= ents
 
 
 def test_montecarlo_writes_a_verified_recording(tmp_path: Path):

@@ -97,10 +97,11 @@ def _wrapped(arrays: list[np.ndarray], run: int) -> Callable[[slice], np.ndarray
 
 
 def series_for(result: RunResult, label: str, colour: RGB, *, display: str, run: int = 0,
-               with_command: bool = True) -> list[Series]:
+               with_command: bool = True, entity: str | None = None) -> list[Series]:
     """Every scalar entity logged for one run (paths in docs/telemetry.md); ``display`` is the
-    run's name in legends."""
-    ch, lab, group = result.channels, entity_label(label), group_of(label)
+    run's name in legends, ``entity`` the sub-path of its entities (default: the label's)."""
+    ch, group = result.channels, group_of(label)
+    lab = entity or entity_label(label)
 
     def col(*names: str, f: Callable[[np.ndarray], np.ndarray] | None = None):
         if len(names) == 1:

@@ -246,7 +246,7 @@ class Telemetry:
         return None
 
     def log_of_data(self, data: str) -> RunLog | None:
-        return next((g for g in self._runs.values() if entity_label(g.label) == data), None)
+        return next((g for g in self._runs.values() if g.data == data and not g.alias), None)
 
     def run_started(self, log: RunLog) -> None:
         if self.live:  # a viewer is watching: lay out the runs known so far

@@ -15,7 +15,7 @@ from ...files import jsonable
 from ...sim.loop import RunResult
 from .blueprints import RunView
 from .chunks import NsTime, keep_indices, scalar_chunk, static_chunks
-from .layout import Series, colour_key, entity_label, group_of, series_for
+from .layout import Series, colour_key, entity_label, group_of, series_for, shade
 from .vehicle import ATTITUDE_RATE_HZ, euler_to_quaternion_xyzw, vehicle_mesh
 
 if TYPE_CHECKING:
@@ -38,6 +38,7 @@ class RunLog:
     data: str = ""  # entity label holding the data (another run's if this one repeats it)
     display: str = ""
     vehicle: bool = False
+    alias: bool = False  # shows another label's data
     _step: int = 1
     _att_step: int = 1
     _psi0: float | None = None
@@ -54,16 +55,22 @@ class RunLog:
         self._step = tel.decimation(result.h)
         self._att_step = max(self._step, round(1.0 / (ATTITUDE_RATE_HZ * result.h)), 1)
         lab = entity_label(self.label)
+        if tel.layout == "validation" and lab.count("/") >= 2:
+            # scenario/plant/configuration: every JSBSim entity sorts, and is drawn, before
+            # every reduced-model one, in every configuration's panel
+            *head, conf, plant = lab.split("/")
+            lab = "/".join([*head, plant, conf])
         colour = tel.colour_for(self.label, result.controller)
         self.display = tel.display_name(self.label)
         own_cmd = tel.command_owner(group_of(self.label), self.label)
         first = tel.first_log_of(result, self)
         self.series = series_for(result, self.label, colour, display=self.display, run=tel.run,
-                                 with_command=own_cmd)
-        if tel.layout == "validation" and colour_key(self.label) == "reduced":
-            for s in self.series:  # a wide translucent band: JSBSim's line shows in it, above
-                if s.panel != "command":  # or below, and leaves it where the plants differ
-                    s.width, s.colours = 6.0, [(*c[:3], 90) for c in s.colours]
+                                 with_command=own_cmd, entity=lab)
+        if tel.layout == "validation" and colour_key(self.label) == "jsbsim":
+            for s in self.series:  # a wide light band under the reduced model's line: the
+                if s.panel != "command":  # line leaves the band where the plants differ
+                    s.width, s.colours = 5.0, [shade(c[:3], 0.45) for c in s.colours]
+        self.alias = first is not None
         if first is not None:  # the very same run, logged already under another label
             self.data = first.data
             self.series = [s for s in self.series if s.panel == "command"]

@@ -45,7 +45,7 @@ FULL = BenchConfig(
     quick=False, loop_duration_s=4.0, loop_repeats=5, decimations=(2, 5, 10),
     reduced_ns=(1, 100, 1000, 10000), reduced_duration_s=1.0, reduced_repeats=3,
     study_runs=1000, study_repeats=3, mc_runs=32, mc_duration_s=4.0, mc_repeats=2,
-    telemetry_duration_s=4.0, telemetry_repeats=3,
+    telemetry_duration_s=4.0, telemetry_repeats=5,
     mem_reduced_runs=(250, 1000), mem_jsbsim_runs=(20, 80), mem_jsbsim_duration_s=1.0)
 QUICK = BenchConfig(
     quick=True, loop_duration_s=1.0, loop_repeats=2, decimations=(2, 5, 10),

@@ -144,6 +144,12 @@ def _fmt_telemetry(s: dict) -> str:
         f"  once per recording: Telemetry() {s['on_create_s'] * 1e3:.1f} ms + close() "
         f"{s['on_close_s'] * 1e3:.1f} ms (layout, flush, footer); a one-run command "
         f"{s['single_run_ratio']:.3f} ({lr['single_run_ratio']:.3f} for {lr['duration_s']:g} s)",
+        f"  inside the observer: {s['observer_s'] * 1e3:.1f} ms per {s['duration_s']:g} s run "
+        f"({100 * s['observer_fraction']:.1f} % of off; {100 * lr['observer_fraction']:.1f} % "
+        f"for {lr['duration_s']:g} s)",
+        f"  CPU time of this process (all threads; less disturbed by other jobs): a run "
+        f"x{s['cpu_ratio']:.3f} ({lr['cpu_ratio']:.3f} for {lr['duration_s']:g} s), a one-run "
+        f"command x{s['single_run_cpu_ratio']:.3f}",
         f"  extra wall time per run = {s['per_run_s'] * 1e3:.2f} ms + "
         f"{s['per_sample_us']:.3f} us per sample",
     ])

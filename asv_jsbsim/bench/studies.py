@@ -163,7 +163,10 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     ``simulate`` returns). The recording's open (``Telemetry()``) and ``close()`` (layout,
     flush, footer) are timed apart: a command pays them once for all its runs. The two
     alternate in each repeat; ratio = best on / best off; ``single_run_ratio`` adds open and
-    close (a command that flies one run).
+    close (a command that flies one run). The ``cpu_`` ratios use this process's CPU time (all
+    its threads, Rerun's encoder too); ``observer_s`` is the time spent inside the observer
+    during the run, ``observer_fraction`` that over the off time: the telemetry's own share,
+    which other jobs on the machine disturb least.
     """
     from ..output.telemetry import Telemetry
 
@@ -171,31 +174,49 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
     plant = jsbsim_plant()
     cmd = Step(amplitude_deg=1.0)
 
+    class Timed:  # the observer, with the time spent in it
+        def __init__(self, inner) -> None:
+            self.inner, self.s = inner, 0.0
+
+        def on_chunk(self, result, k0: int, k1: int) -> None:
+            t = now()
+            self.inner.on_chunk(result, k0, k1)
+            self.s += now() - t
+
     def measure(dur: float, repeats: int, tmp: str) -> dict:
-        off, on, sizes, setup, close, whole = [], [], [], [], [], []
+        off, on, sizes, setup, close, whole, inside = [], [], [], [], [], [], []
+        cpu_off, cpu_on, cpu_whole = [], [], []
         for rep in range(repeats):
             say(progress, f"telemetry: {dur:g} s runs, repeat {rep + 1}/{repeats}")
-            t0 = now()
+            t0, c0 = now(), cpu()
             simulate(plant, loop_controller("ladrc_ppc", plant), cmd, dur, record=True)
             off.append(now() - t0)
+            cpu_off.append(cpu() - c0)
             path = Path(tmp) / f"bench{dur:g}-{rep}.rrd"
-            t0 = now()
+            t0, c0 = now(), cpu()
             tel = Telemetry(f"save={path}", recording_name="bench")
-            t1 = now()
+            obs = Timed(tel.observer("ladrc_ppc"))
+            t1, c1 = now(), cpu()
             simulate(plant, loop_controller("ladrc_ppc", plant), cmd, dur, record=True,
-                     observers=[tel.observer("ladrc_ppc")])
-            t2 = now()
+                     observers=[obs])
+            t2, c2 = now(), cpu()
+            inside.append(obs.s)
             tel.close()
-            t3 = now()
+            t3, c3 = now(), cpu()
             on.append(t2 - t1)
             setup.append(t1 - t0)
             close.append(t3 - t2)
             whole.append(t3 - t0)
+            cpu_on.append(c2 - c1)
+            cpu_whole.append(c3 - c0)
             sizes.append(path.stat().st_size if path.exists() else None)
         return {"duration_s": dur, "samples": round(dur / plant.h), "off_s": best(off),
                 "on_s": best(on), "on_create_s": best(setup), "on_close_s": best(close),
                 "rrd_bytes": sizes[-1], "ratio": best(on) / best(off),
-                "single_run_ratio": best(whole) / best(off)}
+                "single_run_ratio": best(whole) / best(off),
+                "cpu_ratio": best(cpu_on) / best(cpu_off), "observer_s": best(inside),
+                "observer_fraction": best(inside) / best(off),
+                "single_run_cpu_ratio": best(cpu_whole) / best(cpu_off)}
 
     dur = cfg.telemetry_duration_s
     with tempfile.TemporaryDirectory(prefix="asv-bench-") as tmp:
@@ -213,6 +234,8 @@ def bench_telemetry(cfg: BenchConfig = FULL, progress: Progress | None = None) -
         "on_close_s": short["on_close_s"], "rrd_bytes": short["rrd_bytes"], "long_run": long,
         "per_run_s": extra_s - per_sample * short["samples"], "per_sample_us": per_sample * 1e6,
         "fixed_s": short["on_create_s"] + short["on_close_s"],
-        "single_run_ratio": short["single_run_ratio"],
+        "single_run_ratio": short["single_run_ratio"], "cpu_ratio": short["cpu_ratio"],
+        "observer_s": short["observer_s"], "observer_fraction": short["observer_fraction"],
+        "single_run_cpu_ratio": short["single_run_cpu_ratio"],
         "telemetry_overhead_ratio": short["ratio"],
     }

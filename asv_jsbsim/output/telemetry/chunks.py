@@ -12,24 +12,27 @@ from rerun.chunk import Chunk
 
 from .layout import TIMELINE
 
-__all__ = ["NsTime", "keep_indices", "scalar_chunk", "static_chunks"]
+__all__ = ["NsTime", "attitude_chunk", "keep_indices", "scalar_chunk", "static_chunks"]
 
 _SCALARS = rr.Scalars.descriptor_scalars()
 
 
-def keep_indices(values: np.ndarray, step: int) -> np.ndarray:
+def keep_indices(values: np.ndarray, step: int, *, repeats: bool = True) -> np.ndarray:
     """Sorted indices of the samples to log, for ``values`` of shape (n,) or (n, K).
 
     ``step`` ≤ 1 keeps every sample. Otherwise, in every bucket of ``step`` samples (buckets
     start at index 0), the samples holding the minimum and the maximum of each of the K series
     are kept, so peaks, edges and sample-to-sample chatter stay visible at any zoom at which a
-    bucket is narrower than a pixel. Then a kept sample whose values (in float32) equal both
-    kept neighbours is dropped: a constant stretch costs two samples. The first and last
-    samples are always kept.
+    bucket is narrower than a pixel. A constant series keeps its first and last samples. With
+    ``repeats`` (a piecewise-constant series such as a command), a kept sample whose values
+    (in float32) equal both kept neighbours is dropped too: a constant stretch costs two
+    samples. The first and last samples are always kept.
     """
     n = values.shape[0]
     if step <= 1 or n <= 2:
         return np.arange(n)
+    if values.min() == values.max():  # (False with a NaN: then decimated as usual)
+        return np.array([0, n - 1])
     v = values.reshape(n, -1).T  # (K, n): buckets along the last axis
     nb = -(-n // step)
     if nb * step > n:  # pad the last bucket with its last value (never selected before it)
@@ -45,7 +48,7 @@ def keep_indices(values: np.ndarray, step: int) -> np.ndarray:
     idx = idx[np.concatenate([[True], idx[1:] != idx[:-1]])]
     if idx[-1] != n - 1:  # (first occurrences: never in the padding)
         idx = np.concatenate([idx, [n - 1]])
-    if idx.size > 2:
+    if repeats and idx.size > 2:
         f = values.reshape(n, -1)[idx].astype(np.float32)
         same = np.all((f[1:-1] == f[:-2]) & (f[1:-1] == f[2:]), axis=1)
         if same.any():
@@ -84,6 +87,31 @@ class _Scalars:
 
     def as_arrow_array(self) -> pa.Array:
         return self._a
+
+
+class _Quaternions:
+    """A ``Transform3D:quaternion`` column, one xyzw quaternion per row (float32)."""
+
+    __slots__ = ("_a",)
+    _DESC = next(iter(rr.Transform3D.columns(quaternion=np.zeros((1, 4))))).component_descriptor()
+    _TYPE = pa.list_(pa.field("item", pa.float32(), nullable=False), 4)
+
+    def __init__(self, xyzw: np.ndarray) -> None:
+        flat = pa.array(np.ascontiguousarray(xyzw, dtype=np.float32).reshape(-1))
+        inner = pa.FixedSizeListArray.from_arrays(flat, type=self._TYPE)
+        self._a = pa.ListArray.from_arrays(pa.array(np.arange(len(xyzw) + 1, dtype=np.int32)),
+                                           inner)
+
+    def component_descriptor(self):
+        return self._DESC
+
+    def as_arrow_array(self) -> pa.Array:
+        return self._a
+
+
+def attitude_chunk(path: str, t_ns: np.ndarray, xyzw: np.ndarray) -> Chunk:
+    """One entity's ``Transform3D`` quaternions (body to parent) at ``t_ns``."""
+    return Chunk.from_columns(path, [NsTime(t_ns)], [_Quaternions(xyzw)])
 
 
 def scalar_chunk(path: str, t_ns: np.ndarray, values: np.ndarray) -> Chunk:

@@ -11,10 +11,9 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import Chunk
 
-from ...files import jsonable
 from ...sim.loop import RunResult
 from .blueprints import RunView
-from .chunks import NsTime, keep_indices, scalar_chunk, static_chunks
+from .chunks import attitude_chunk, keep_indices, scalar_chunk, static_chunks
 from .layout import Series, colour_key, entity_label, group_of, series_for, shade
 from .vehicle import ATTITUDE_RATE_HZ, euler_to_quaternion_xyzw, vehicle_mesh
 
@@ -78,7 +77,7 @@ class RunLog:
             self.data = lab
         self.vehicle = (first is None and tel.layout == "run"
                         and ("theta" in result.channels or "theta_abs_deg" in result.channels))
-        props = {lab.replace("/", "."): {k: json.dumps(jsonable(v), sort_keys=True)
+        props = {lab.replace("/", "."): {k: json.dumps(v, sort_keys=True, default=_plain)
                                           for k, v in result.params.items()}}
         rr.send_chunks(static_chunks([(s.path, s.names, s.colours, s.width,
                                        s.step_interpolation) for s in self.series],
@@ -119,7 +118,7 @@ class RunLog:
         chunks = []
         for s in self.series:
             v = s.values(sl)
-            idx = keep_indices(v, self._step)
+            idx = keep_indices(v, self._step, repeats=s.step_interpolation)
             chunks.append(scalar_chunk(s.path, t[idx], v[idx]))
         if self.vehicle:
             chunks += self._attitude(res, k0, k1)
@@ -146,8 +145,7 @@ class RunLog:
                                         angle("psi_deg") - self._psi0)
         quat[~np.all(np.isfinite(quat), axis=1)] = (0.0, 0.0, 0.0, 1.0)
         assert self.t_ns is not None
-        return [Chunk.from_columns(f"/vehicle/{self.data}", [NsTime(self.t_ns[ks])],
-                                   rr.Transform3D.columns(quaternion=quat))]
+        return [attitude_chunk(f"/vehicle/{self.data}", self.t_ns[ks], quat)]
 
     def view(self) -> RunView:
         """What the blueprint needs of this run."""
@@ -168,3 +166,7 @@ class RunLog:
         return RunView(entity_label(self.label), self.data, group_of(self.label), self.display,
                        panels, values, self.vehicle)
 
+
+def _plain(obj: object) -> object:
+    """JSON for what ``json`` does not know (NumPy scalars and arrays, tuples of them)."""
+    return obj.tolist() if hasattr(obj, "tolist") else str(obj)

@@ -75,7 +75,8 @@ class RunLog:
             self.series = [s for s in self.series if s.panel == "command"]
         else:
             self.data = lab
-        self.vehicle = (first is None and tel.layout == "run"
+        aircraft = (result.params.get("plant") or {}).get("aircraft", "asv")
+        self.vehicle = (first is None and tel.layout == "run" and aircraft == "asv"  # its mesh
                         and ("theta" in result.channels or "theta_abs_deg" in result.channels))
         props = {lab.replace("/", "."): {k: json.dumps(v, sort_keys=True, default=_plain)
                                           for k, v in result.params.items()}}

@@ -48,11 +48,14 @@ def use_aircraft_root(root: Path | None) -> None:
 
 
 def add_telemetry_flags(p: argparse.ArgumentParser) -> None:
-    """``--rerun MODE`` and ``--realtime``."""
+    """``--rerun MODE``, ``--rerun-rate HZ`` and ``--realtime``."""
     p.add_argument("--rerun", metavar="MODE", default=None,
                    help="spawn | connect[=ADDR] | serve[=HOST[:PORT[:WEB_PORT]]] | "
                         "save[=PATH.rrd] | off (default: save a .rrd in the output folder, "
                         "unless the scenario's outputs.rerun is false)")
+    p.add_argument("--rerun-rate", metavar="HZ", default=None,
+                   help="logging rate of the recording: the min and max of each 1/HZ bucket are "
+                        "kept, so peaks and edges stay (default 100; 'full' logs every sample)")
     p.add_argument("--realtime", action="store_true",
                    help="pace the simulation to wall-clock time (live viewing; needs --rerun "
                         "spawn, connect or serve)")
@@ -114,8 +117,23 @@ def scenario_and_controllers(name: str, controller: str | None) -> tuple[Scenari
     return sc, controller_names(sc, controller)
 
 
-def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: bool = True):
-    """The Rerun recording asked for by ``--rerun`` (None for ``off`` or a disabled output)."""
+def _rate(text: str) -> float | None:
+    """``--rerun-rate``: Hz (> 0), or ``full`` (None: every sample)."""
+    if text.strip().lower() in ("full", "all"):
+        return None
+    try:
+        rate = float(text)
+    except ValueError:
+        rate = float("nan")
+    if not 0 < rate < float("inf"):
+        raise UsageError(f"--rerun-rate {text!r}: expected a rate in Hz > 0, or 'full'")
+    return rate
+
+
+def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: bool = True,
+                   layout: str = "run"):
+    """The Rerun recording asked for by ``--rerun`` (None for ``off`` or a disabled output);
+    ``layout`` is the kind of recording (run, comparison, validation, montecarlo)."""
     mode = getattr(args, "rerun", None)
     realtime = getattr(args, "realtime", False)
     if mode == "off" or not enabled:
@@ -133,8 +151,10 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
         log.warning("--realtime paces a live view; with --rerun save it only slows the run")
     if parsed.kind == "save" and parsed.path is not None:
         check_file_target(parsed.path, "--rerun save")
+    rate = getattr(args, "rerun_rate", None)
+    extra = {} if rate is None else {"rate_hz": _rate(rate)}
     return Telemetry(parsed, recording_name=name, default_path=out / f"{name}.rrd",
-                     realtime=realtime)
+                     realtime=realtime, layout=layout, **extra)
 
 
 def check_file_target(path: Path, what: str) -> None:

@@ -20,7 +20,7 @@ from ..scenario.schema import MAX_RUNS
 from ..studies.montecarlo.execute import simulate_runs
 from ..studies.montecarlo.sampling import RunSpec, plan_runs
 from ..studies.montecarlo.study import DEFAULT_CHUNK, StudyInterrupted, run_study
-from ..studies.montecarlo.summary import table3, worst_runs, write_report
+from ..studies.montecarlo.summary import latest_rows, table3, worst_runs, write_report
 from .common import (
     GLOBAL_FLAGS,
     add_loop_flag,
@@ -101,6 +101,10 @@ def _client(address: str):
         raise UsageError(f"--scheduler {address}: cannot connect ({err})") from None
 
 
+#: Per-run results shown as histograms in the recording (Table 3's indexes): key → title.
+HISTOGRAMS = {"ct_s": "CT (s)", "av_deg": "AV (deg)", "acc_deg2_s": "ACC (deg²·s)"}
+
+
 def _selected_runs(sc, plant: str, summary: dict, names: list[str]) -> list:
     """The nominal run (no dispersion, run -1) and the max-CT / max-AV runs of each controller,
     flown again with every channel recorded: [(tags, RunResult)], tags controller, selection
@@ -116,12 +120,33 @@ def _selected_runs(sc, plant: str, summary: dict, names: list[str]) -> list:
     return out
 
 
-def _recordings(args, out: Path, sc, plant: str, selected: list) -> str | None:
-    """Log the selected runs to Rerun (unless --rerun off or outputs.rerun = false)."""
-    tel = make_telemetry(args, out, f"{sc.name}-mc-{plant}", enabled=sc.outputs.rerun)
+def _histograms(summary: dict, rows: list, names: list[str]) -> dict:
+    """Per-run CT, AV and ACC of the runs that ended ok (CT at 1e-3 deg when no run reached the
+    1e-6 deg CT, as on JSBSim): {metric: {controller: values}}."""
+    ok = [r for r in latest_rows(rows, summary["runs"], names) if r["status"] == "ok"]
+
+    def values(key: str) -> dict:
+        return {n: [r["metrics"].get(key) for r in ok if r["controller"] == n] for n in names}
+
+    out = {k: values(k) for k in HISTOGRAMS}
+    if not any(x is not None for v in out["ct_s"].values() for x in v):
+        out = {"ct_1e-3_s": values("ct_1e-3_s"), **{k: v for k, v in out.items() if k != "ct_s"}}
+    return out
+
+
+def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str], rows: list,
+                selected: list) -> str | None:
+    """Table 3, histograms of the study and its selected runs in a Rerun recording (unless
+    --rerun off or outputs.rerun = false)."""
+    tel = make_telemetry(args, out, f"{sc.name}-mc-{plant}", enabled=sc.outputs.rerun,
+                         layout="montecarlo")
     if tel is None:
         return None
     try:
+        tel.log_summary(f"# {sc.name} on {plant}, N = {summary['runs']}\n\n"
+                        + table3(summary, names, markdown=True))
+        tel.log_distributions(_histograms(summary, rows, names),
+                              {**HISTOGRAMS, "ct_1e-3_s": "CT at 1e-3 deg (s)"})
         for tags, res in selected:
             what = "nominal" if tags["run"] < 0 else f"run{tags['run']:05d} ({tags['selection']})"
             tel.log_result(res, f"{tags['controller']}/{what}")
@@ -164,7 +189,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
             selected = _selected_runs(sc, plant, s, names) if want_series or want_rrd else []
             if want_series:
                 written += write_timeseries(selected, out, args.timeseries)
-            rrd = _recordings(args, out, sc, plant, selected)
+            rrd = _recordings(args, out, sc, plant, s, names, study.rows, selected)
     finally:
         if client is not None:
             client.close()

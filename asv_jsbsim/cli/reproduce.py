@@ -45,7 +45,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     plants = ["reduced", "jsbsim"] if args.plant == "both" else [args.plant]
     with output_folder(args.out or DEFAULT_OUT, overwrite=args.overwrite,
                        command="asv-jsbsim reproduce") as out:
-        tel = make_telemetry(args, out, "reproduction")
+        tel = make_telemetry(args, out, "reproduction", layout="comparison")
         try:
             cases = None if args.loop is None else {
                 case: with_loop(load_scenario(scenario_dir() / f"{name}.toml"), args.loop)

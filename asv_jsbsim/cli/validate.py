@@ -96,7 +96,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     gate.check_jsbsim_dt(args.jsbsim_dt, min(sc.sample_period_s for sc in scenarios))
     with output_folder(args.out or DEFAULT_OUT, overwrite=args.overwrite,
                        command="asv-jsbsim validate") as out:
-        tel = make_telemetry(args, out, "validation")
+        tel = make_telemetry(args, out, "validation", layout="validation")
 
         def observers(label: str):
             return [tel.observer(label)] if tel else []

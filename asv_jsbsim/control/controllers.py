@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ConfigurationError, FunnelError
 from .funnel import DEFAULT_CLAMP_MARGIN, clamp_normalised_error, inverse_transform, ppf
-from .leso import LESO, Discretisation
+from .leso import Discretisation, make_leso, positive_finite
 
 __all__ = ["LADRC", "LADRCPPC", "WIDEN_MARGIN", "ActuatorLimits", "Controller", "KpRule"]
 
@@ -77,7 +77,12 @@ class Controller(Protocol):
 
 @dataclass
 class LADRC:
-    """Baseline LADRC, eq. (51): u = (kp(x1c − z1) − kd·z2 − z3)/b0 with kp = ωc², kd = 2ωc."""
+    """Baseline LADRC, eq. (51): u = (kp(x1c − z1) − kd·z2 − z3)/b0 with kp = ωc², kd = 2ωc.
+
+    ``leso_order``: 3 = the paper's LESO (eq. 10), 4 = :class:`~.leso.LESO4` (z4 ≈ ḟ; the law
+    is unchanged, z3 is its better estimate of f). ωo, ωc (and LADRC-PPC's ρ∞, κ) may be
+    per-run arrays for a batch (a tuning grid flown as one vectorised run).
+    """
 
     has_funnel: ClassVar[bool] = False
 
@@ -87,15 +92,17 @@ class LADRC:
     omega_c: float = 10.0
     discretisation: Discretisation = "zoh"
     name: str = "ladrc"
+    leso_order: int = 3
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.b0) and self.b0 != 0):
             raise ConfigurationError(f"b0 must be finite and non-zero (got {self.b0})")
-        if not (math.isfinite(self.omega_c) and self.omega_c > 0):
+        if not positive_finite(self.omega_c):
             raise ConfigurationError(f"omega_c must be finite and > 0 (got {self.omega_c})")
         self.kp = self.omega_c**2
         self.kd = 2.0 * self.omega_c
-        self.leso = LESO(self.omega_o, self.b0, self.h, self.discretisation)
+        self.leso = make_leso(self.leso_order, self.omega_o, self.b0, self.h,
+                              self.discretisation)
         self._started = False
 
     def reset(self, y0, r0, t0: float = 0.0) -> None:
@@ -116,8 +123,11 @@ class LADRC:
         return (self.kp * (r - z1) - self.kd * z2 - z3) / self.b0
 
     def telemetry(self) -> dict:
-        """Controller-internal signals of the last sample, for logging."""
-        return {"z1": self.leso.z1, "z2": self.leso.z2, "z3": self.leso.z3}
+        """Controller-internal signals of the last sample, for logging (z4 ≈ ḟ: LESO4 only)."""
+        leso = self.leso
+        if self.leso_order == 4:
+            return {"z1": leso.z1, "z2": leso.z2, "z3": leso.z3, "z4": leso.z4}
+        return {"z1": leso.z1, "z2": leso.z2, "z3": leso.z3}
 
     def counters(self) -> dict:
         """Event counts for the metrics: none for LADRC."""
@@ -126,7 +136,7 @@ class LADRC:
     def describe(self) -> dict:
         return {"controller": self.name, "b0": self.b0, "h_s": self.h, "omega_o": self.omega_o,
                 "omega_c": self.omega_c, "kp": self.kp, "kd": self.kd,
-                "leso": self.discretisation}
+                "leso": self.discretisation, "leso_order": self.leso_order}
 
 
 @dataclass
@@ -167,7 +177,8 @@ class LADRCPPC(LADRC):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not (self.rho0 > self.rho_inf > 0 and self.kappa > 0):
+        if not (np.all(np.greater(self.rho0, self.rho_inf)) and positive_finite(self.rho_inf)
+                and positive_finite(self.kappa)):
             raise ConfigurationError(
                 "the funnel needs rho0 > rho_inf > 0 and kappa > 0 (eq. 14)")
         if not 0 < self.clamp_margin < 1:

@@ -1,10 +1,13 @@
-"""A plant whose elevator command acts a whole number of samples late."""
+"""Plants whose elevator command acts late: whole samples, or a finer grid of the sample."""
 
 from __future__ import annotations
 
+import numpy as np
+
+from ..errors import ConfigurationError
 from .base import Plant, PlantWrapper, Sample
 
-__all__ = ["InputDelay"]
+__all__ = ["FineInputDelay", "InputDelay"]
 
 
 class InputDelay(PlantWrapper):
@@ -29,3 +32,51 @@ class InputDelay(PlantWrapper):
 
     def describe(self) -> dict:
         return self.plant.describe() | {"input_delay_samples": self.samples}
+
+
+class FineInputDelay(PlantWrapper):
+    """An input delay on a grid ``substeps`` times finer than the sample period.
+
+    ``plant`` runs at h/substeps; each :meth:`step` holds the controller's u for one sample h
+    (``substeps`` inner steps) and feeds the inner plant the command of ``delay`` inner steps
+    earlier (an int, or one per run of a batch; zero before t = 0). The sample reports as
+    ``u_applied`` the mean of the inner steps' applied elevator, as a plant with substeps does.
+    """
+
+    def __init__(self, plant: Plant, substeps: int, delay) -> None:
+        super().__init__(plant)
+        self.substeps = int(substeps)
+        self.h = plant.h * self.substeps
+        d = np.asarray(delay)
+        if d.dtype.kind not in "iu" or np.any(d < 0):
+            raise ConfigurationError("the fine input delay is a whole number >= 0 of steps")
+        if d.ndim and d.shape != (plant.n_runs,):
+            raise ConfigurationError(f"one delay per run needed ({plant.n_runs})")
+        self.delay = d
+        self._length = int(np.max(d)) + 1
+
+    def reset(self) -> Sample:
+        n = self.plant.n_runs
+        self._buffer = np.zeros((self._length, n)) if n > 1 else [0.0] * self._length
+        self._j = 0
+        return self.plant.reset()
+
+    def step(self, u) -> Sample:
+        buf, length, batch = self._buffer, self._length, self.plant.n_runs > 1
+        cols = np.arange(self.plant.n_runs) if batch else None
+        applied = 0.0
+        for _ in range(self.substeps):
+            slot = self._j % length
+            buf[slot] = u
+            back = (self._j - self.delay) % length
+            s = self.plant.step(buf[back, cols] if batch else buf[int(back)])
+            applied = applied + s.u_applied
+            self._j += 1
+        s.u_applied = applied / self.substeps
+        s.t = self._j // self.substeps * self.h
+        return s
+
+    def describe(self) -> dict:
+        return self.plant.describe() | {
+            "h_s": self.h, "inner_h_s": self.plant.h, "delay_substeps": self.substeps,
+            "input_delay_s": self.delay * self.plant.h}

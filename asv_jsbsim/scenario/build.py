@@ -18,11 +18,13 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..control.controllers import LADRC, LADRCPPC, ActuatorLimits, Controller
 from ..errors import ConfigurationError, UsageError
 from ..plants.actuator import IDEAL, Actuator
 from ..plants.base import Plant
-from ..plants.delay import InputDelay
+from ..plants.delay import FineInputDelay, InputDelay
 from ..plants.reduced import FlightCondition, ReducedPitchModel, trim_elevator
 from ..plants.sensor import RunSeededSensor, SensedPlant
 from ..plants.vehicle import load_vehicle
@@ -49,6 +51,8 @@ class PlantOptions:
     set after the trim, see :class:`~asv_jsbsim.plants.jsbsim.plant.JSBSimPlant`).
     Reduced model: ``alpha_op_deg`` evaluates it about that trimmed α (δ_op from eq. 2);
     ``actuator`` replaces the scenario's elevator; ``input_delay_samples`` delays the command.
+    Either plant: ``input_delay_s`` (float or one per run) delays the command on a grid of
+    h/``delay_substeps`` (the plant then runs at that step; JSBSim's dt too, unless given).
     ``sensor_seeds``: one seed per run for the sensor noise (Monte Carlo: run j's noise does
     not depend on its batch).
     """
@@ -64,6 +68,8 @@ class PlantOptions:
     actuator: Actuator | None = None
     input_delay_samples: int = 0
     sensor_seeds: Sequence[int] | None = None
+    input_delay_s: Any = 0.0
+    delay_substeps: int = 1
 
 
 def flight_condition(sc: Scenario) -> FlightCondition:
@@ -110,7 +116,8 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
     pert = {**sc.perturbations, **(options.perturbations or {})}
     vehicle = load_vehicle(cfg.aircraft)
     cond = flight_condition(sc)
-    h = sc.sample_period_s
+    fine = options.delay_substeps > 1 or np.any(np.asarray(options.input_delay_s) != 0)
+    h = sc.sample_period_s / options.delay_substeps
     if kind == "reduced":
         actuator = options.actuator or _reduced_actuator(sc, vehicle)
         alpha_op = delta_op = 0.0
@@ -132,46 +139,73 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
 
         plant = JSBSimPlant(
             aircraft=cfg.aircraft, condition=cond, h=h,
-            dt=options.jsbsim_dt_s or cfg.jsbsim_dt_s or h,
+            dt=options.jsbsim_dt_s or (None if fine else cfg.jsbsim_dt_s) or h,
             speed_hold=cfg.speed_hold if options.speed_hold is None else options.speed_hold,
             flat_earth=cfg.flat_earth if options.flat_earth is None else options.flat_earth,
             perturbations=pert, elevator_limit_deg=cfg.elevator_limit_deg,
             elevator_rate_limit_deg_s=cfg.elevator_rate_limit_deg_s,
             ablation_after_trim=options.ablation_after_trim)
+    if fine:
+        plant = FineInputDelay(plant, options.delay_substeps,
+                               _delay_steps(options.input_delay_s, h))
     s = sc.sensor
     if s.noise_std_deg or s.bias_deg or s.quantum_deg or s.delay_samples:
         kw = {"noise_std_deg": s.noise_std_deg, "bias_deg": s.bias_deg,
               "quantum_deg": s.quantum_deg, "delay_samples": s.delay_samples, "seed": s.seed}
         if options.sensor_seeds is not None:
             plant = RunSeededSensor(plant, seeds=options.sensor_seeds,
-                                    n_samples=round(sc.duration_s / h) + 1, **kw)
+                                    n_samples=round(sc.duration_s / plant.h) + 1, **kw)
         else:
             plant = SensedPlant(plant, **kw)
     return plant
 
 
+#: Controller parameters a study may give per run (arrays over a batch, e.g. a tuning grid).
+PER_RUN_GAINS = ("omega_o", "omega_c", "rho_inf", "kappa")
+
+
+def _delay_steps(delay_s, step: float):
+    """A delay in s as whole steps of ``step`` (int, or an int array for per-run delays)."""
+    d = np.asarray(delay_s, float) / step
+    k = np.round(d)
+    if not (np.all(np.isfinite(d)) and np.all(np.abs(d - k) <= 1e-6 * np.maximum(1.0, d))
+            and np.all(k >= 0)):
+        raise ConfigurationError(f"input delay {delay_s} s is not a whole number >= 0 of "
+                                 f"the {step:g} s step")
+    return k.astype(int) if k.ndim else int(k)
+
+
 def make_controller(name: str, cfg: ControllerConfig, *, b0: float, h: float,
-                    limits: ActuatorLimits | None = None) -> Controller:
-    """LADRC (eq. 51) or LADRC-PPC (eq. 19) from a scenario's controller table."""
-    common = {"b0": b0, "h": h, "omega_o": cfg.omega_o, "omega_c": cfg.omega_c,
-              "discretisation": cfg.leso, "name": name}
+                    limits: ActuatorLimits | None = None,
+                    gains: Mapping[str, Any] | None = None) -> Controller:
+    """LADRC (eq. 51) or LADRC-PPC (eq. 19) from a scenario's controller table; ``gains``
+    replaces some of :data:`PER_RUN_GAINS` (floats or per-run arrays)."""
+    g = {"omega_o": cfg.omega_o, "omega_c": cfg.omega_c, "rho_inf": cfg.rho_inf,
+         "kappa": cfg.kappa}
+    unknown = set(gains or {}) - set(PER_RUN_GAINS)
+    if unknown:
+        raise ConfigurationError(f"not a per-run controller parameter: {', '.join(unknown)}")
+    g |= dict(gains or {})
+    common = {"b0": b0, "h": h, "omega_o": g["omega_o"], "omega_c": g["omega_c"],
+              "discretisation": cfg.leso, "name": name, "leso_order": cfg.leso_order}
     if cfg.kind == "ladrc":
         return LADRC(**common)
-    return LADRCPPC(**common, rho0=cfg.rho0, rho_inf=cfg.rho_inf, kappa=cfg.kappa,
+    return LADRCPPC(**common, rho0=cfg.rho0, rho_inf=g["rho_inf"], kappa=g["kappa"],
                     kp_rule=cfg.kp_rule, clamp_margin=cfg.clamp_margin,
                     restart_on_step=cfg.restart_on_step, widen_rho0=cfg.widen_rho0,
                     yield_on_saturation=cfg.yield_on_saturation, yield_lambda=cfg.yield_lambda,
                     saturation_samples=cfg.saturation_samples, limits=limits)
 
 
-def build_controller(sc: Scenario, name: str, plant: Plant) -> Controller:
+def build_controller(sc: Scenario, name: str, plant: Plant,
+                     gains: Mapping[str, Any] | None = None) -> Controller:
     """Controller ``name`` of ``sc`` for ``plant``: b0 (eq. 4) and the fin's limits (for
     LADRC-PPC's saturation yield) come from the plant; a user's plant without
-    ``actuator_limits`` has no known limits."""
+    ``actuator_limits`` has no known limits. ``gains``: see :func:`make_controller`."""
     limits_of = getattr(plant, "actuator_limits", None)
     return make_controller(name, sc.controllers[controller_names(sc, [name])[0]],
                            b0=plant.b0, h=sc.sample_period_s,
-                           limits=limits_of() if limits_of else None)
+                           limits=limits_of() if limits_of else None, gains=gains)
 
 
 def controller_names(sc: Scenario, requested: Sequence[str] | str | None = None) -> list[str]:
@@ -219,12 +253,14 @@ class Flight:
 
 
 def build_flight(sc: Scenario, controller: str, options: PlantOptions = PlantOptions(), *,
-                 command: Any = None, duration_s: float | None = None) -> Flight:
+                 command: Any = None, duration_s: float | None = None,
+                 gains: Mapping[str, Any] | None = None) -> Flight:
     """Controller ``controller`` of ``sc`` on its plant (with ``options``); ``command`` (a
     profile or an (n, n_runs) array) replaces the scenario's command, ``duration_s`` its
-    horizon. Events and envelope are always the scenario's."""
+    horizon, ``gains`` some controller parameters (per run: a tuning grid). Events and
+    envelope are always the scenario's."""
     plant = build_plant(sc, options)
-    return Flight(sc, plant, build_controller(sc, controller, plant),
+    return Flight(sc, plant, build_controller(sc, controller, plant, gains),
                   sc.command if command is None else command,
                   sc.duration_s if duration_s is None else duration_s,
                   scenario_events(sc), scenario_envelope(sc))
@@ -233,10 +269,11 @@ def build_flight(sc: Scenario, controller: str, options: PlantOptions = PlantOpt
 def fly(sc: Scenario, controller: str, options: PlantOptions = PlantOptions(), *,
         command: Any = None, duration_s: float | None = None, record: bool = True,
         observers: Sequence[Observer] = (),
-        progress: Callable[[int, int], None] | None = None) -> RunResult:
+        progress: Callable[[int, int], None] | None = None,
+        gains: Mapping[str, Any] | None = None) -> RunResult:
     """:func:`build_flight` and run it."""
-    return build_flight(sc, controller, options, command=command,
-                        duration_s=duration_s).run(record=record, observers=observers,
+    return build_flight(sc, controller, options, command=command, duration_s=duration_s,
+                        gains=gains).run(record=record, observers=observers,
                                                    progress=progress)
 
 

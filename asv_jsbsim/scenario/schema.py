@@ -93,6 +93,9 @@ class ControllerConfig(_Model):
     omega_o: Positive = _PPC.omega_o
     omega_c: Positive = _PPC.omega_c
     leso: Literal["zoh", "euler"] = _PPC.discretisation
+    leso_order: Literal[3, 4] = Field(
+        _PPC.leso_order, description="LESO states: 3 = the paper's (ϑ, ωz, f); 4 adds ḟ and "
+        "tracks a drifting f without lag (number of states, dimensionless)")
     rho0: Positive = _PPC.rho0
     rho_inf: Positive = _PPC.rho_inf
     kappa: Positive = _PPC.kappa

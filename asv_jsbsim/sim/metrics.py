@@ -2,16 +2,20 @@
 
 CT   convergence time: the first sample time from which |e1| ≤ 1e-6 deg holds for at least
      10 consecutive samples; ``None`` ("not converged") if that never happens in the horizon.
-TS   settling time (ours, not the paper's): the time from which |e1| ≤ 1e-3 deg holds to the
-     end of the run (at least 10 samples); ``None`` if it is outside at the end. Unlike CT it
-     sees every later command change (doublets, piecewise commands).
+TS   settling time (ours, not the paper's): the time from which |e1| ≤ tol holds to the end of
+     the run (at least 10 samples), for tol = 1e-3, 1e-4 and 1e-6 deg; ``None`` if it is
+     outside at the end (the time of its last sample outside is reported: the settling time is
+     later than that). Unlike CT it sees every later command change, and a trajectory that
+     merely passes through zero does not count.
 AV   μe = (1/n)·Σ|e1(i)|                     (eq. 52), deg
 SD   σe = sqrt((1/n)·Σ(|e1(i)| − μe)²)       (eq. 53), deg (population form, as printed)
 ACC  Q = ∫u² dt                              (eq. 54), deg²·s with u in deg (held over each
      sample, so the integral is Σu²·h exactly); also reported in rad²·s (× (π/180)²).
 
-e1 = x1c − x1 is the true tracking error at the samples t_k = k·h, k = 0 … n−1. For LADRC-PPC
-runs, max|e1|/ρ(t) and the samples (and time) with |e1| ≥ ρ(t) are funnel violations.
+e1 = x1c − x1 is the true tracking error at the samples t_k = k·h, k = 0 … n−1. Times are
+sample indices times h, rounded to 1e-12 s (1279 samples of 1 ms are 1.279 s, not
+1.2790000000000001). For LADRC-PPC runs, max|e1|/ρ(t) and the samples (and time) with
+|e1| ≥ ρ(t) are funnel violations.
 
 :class:`MetricAccumulator` updates these online, so a vectorised Monte Carlo never stores
 time series; :func:`metrics_from_trace` runs the same accumulator over recorded arrays.
@@ -26,14 +30,32 @@ import numpy as np
 
 from ..units import RAD2_PER_DEG2
 
-__all__ = ["CT_HOLD_SAMPLES", "CT_LOOSE_TOLERANCE_DEG", "CT_TOLERANCE_DEG", "MetricAccumulator",
-           "Metrics", "ScalarMetricAccumulator", "metrics_from_trace"]
+__all__ = ["CT_DEFINITION", "CT_HOLD_SAMPLES", "CT_LOOSE_TOLERANCE_DEG", "CT_TOLERANCE_DEG",
+           "SETTLE_TOLERANCES_DEG", "MetricAccumulator", "Metrics", "ScalarMetricAccumulator",
+           "metrics_from_trace", "sample_time", "settle_key"]
 
 CT_TOLERANCE_DEG = 1e-6
 #: A second, looser CT (|e1| ≤ 1e-3 deg) is reported beside the paper's: on the full 6-DOF
 #: the slowly changing path-curvature disturbance keeps |e1| above 1e-6 deg for many seconds.
 CT_LOOSE_TOLERANCE_DEG = 1e-3
 CT_HOLD_SAMPLES = 10
+#: Settling tolerances (deg): |e1| ≤ tol from the settling time to the end of the run.
+SETTLE_TOLERANCES_DEG = (1e-3, 1e-4, 1e-6)
+#: The paper's CT, §4.4 (1), as recorded in result files.
+CT_DEFINITION = ("first sample time t_c from which |e1| <= 1e-6 deg holds for at least 10 "
+                 "consecutive samples (Ming & Wang 2020, §4.4 (1)); null if not reached")
+_TIGHT = 1e-4  # the middle settling tolerance (the scalar loop tests it only when |e1| > 1e-6)
+assert SETTLE_TOLERANCES_DEG == (CT_LOOSE_TOLERANCE_DEG, _TIGHT, CT_TOLERANCE_DEG)
+
+
+def settle_key(tol: float) -> str:
+    """The result-file key of the settling time at ``tol`` deg (1e-4 → 'settle_1e-4_s')."""
+    return f"settle_{tol:.0e}".replace("e-0", "e-") + "_s"
+
+
+def sample_time(k, h: float):
+    """k·h for sample indices k (NaN stays NaN), without float noise (rounded to 1e-12 s)."""
+    return np.round(np.asarray(k, float) * h, 12)
 
 
 @dataclass(frozen=True)
@@ -51,6 +73,10 @@ class Metrics:
     ct_loose_s: object = None
     yield_samples: object = None
     settle_s: object = None
+    #: per settling tolerance: the settling time (NaN/None: not settled) and the time of the
+    #: last sample outside it (NaN/None: never outside)
+    settle_by_tol: dict | None = None
+    last_out_by_tol: dict | None = None
 
     @property
     def acc_rad2_s(self):
@@ -60,23 +86,38 @@ class Metrics:
         """The metrics of run i of a batch, as plain floats/ints (CT None if not converged)."""
         def pick(x, cast=float):
             return None if x is None else cast(np.asarray(x).reshape(-1)[i])
-        ct, ctl, ts = pick(self.ct_s), pick(self.ct_loose_s), pick(self.settle_s)
+        def time(x):
+            t = pick(x)
+            return None if t is None or math.isnan(t) else t
+
+        def per_tol(d):
+            return None if d is None else {tol: time(x) for tol, x in d.items()}
+
         return Metrics(
-            ct_s=None if ct is None or math.isnan(ct) else ct,
-            ct_loose_s=None if ctl is None or math.isnan(ctl) else ctl,
-            settle_s=None if ts is None or math.isnan(ts) else ts,
+            ct_s=time(self.ct_s), ct_loose_s=time(self.ct_loose_s), settle_s=time(self.settle_s),
             av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
             max_e_over_rho=pick(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
             clamp_samples=pick(self.clamp_samples, int),
-            yield_samples=pick(self.yield_samples, int), h=self.h)
+            yield_samples=pick(self.yield_samples, int), h=self.h,
+            settle_by_tol=per_tol(self.settle_by_tol),
+            last_out_by_tol=per_tol(self.last_out_by_tol))
 
     def to_dict(self) -> dict:
-        """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged."""
+        """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged.
+
+        ``ct_1e-3_s`` is a first entry (|e1| may leave again); ``settle_<tol>_s`` holds to the
+        end, ``last_out_<tol>_s`` is the last sample outside (a not-settled run settles, if
+        ever, after it).
+        """
         m = self.run(0) if np.ndim(self.av_deg) else self
         d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "ct_1e-3_s": m.ct_loose_s,
-             "settle_1e-3_s": m.settle_s, "av_deg": m.av_deg,
-             "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s, "acc_rad2_s": m.acc_rad2_s}
+             "settle_1e-3_s": m.settle_s}
+        for tol in SETTLE_TOLERANCES_DEG if m.settle_by_tol else ():
+            d[settle_key(tol)] = m.settle_by_tol[tol]
+            d[settle_key(tol).replace("settle_", "last_out_")] = m.last_out_by_tol[tol]
+        d |= {"av_deg": m.av_deg, "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s,
+              "acc_rad2_s": m.acc_rad2_s}
         if m.max_e_over_rho is not None:
             d |= {"max_e_over_rho": m.max_e_over_rho,
                   "funnel_violation_samples": m.funnel_violation_samples,
@@ -100,6 +141,8 @@ class MetricAccumulator:
         self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
         self.skipped = np.zeros(n_runs, dtype=int)  # samples of runs that had left the envelope
         self.last_out = np.full(n_runs, -1)  # last sample with |e1| > the loose tolerance
+        self.last_out4 = np.full(n_runs, -1)  # ... > 1e-4 deg
+        self.last_out6 = np.full(n_runs, -1)  # ... > 1e-6 deg
 
     def add(self, e, u, rho=None, active=None) -> None:
         """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg).
@@ -114,10 +157,13 @@ class MetricAccumulator:
         self.sum_abs += a
         self.sum_sq += a * a
         self.sum_u2 += np.asarray(u) * u
-        self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct)
+        inside6 = a <= CT_TOLERANCE_DEG
+        self.run_len = self._convergence(inside6, self.run_len, self.ct)
         inside = a <= CT_LOOSE_TOLERANCE_DEG
         self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose)
         self.last_out = np.where(inside, self.last_out, self.n)
+        self.last_out4 = np.where(a <= _TIGHT, self.last_out4, self.n)
+        self.last_out6 = np.where(inside6, self.last_out6, self.n)
         if self.funnel and rho is not None:
             ratio = a / rho
             self.max_ratio = np.maximum(self.max_ratio, ratio)
@@ -130,10 +176,13 @@ class MetricAccumulator:
         self.sum_abs += a
         self.sum_sq += a * a
         self.sum_u2 += uu * uu
-        self.run_len = self._convergence(a <= CT_TOLERANCE_DEG, self.run_len, self.ct, active)
+        inside6 = a <= CT_TOLERANCE_DEG
+        self.run_len = self._convergence(inside6, self.run_len, self.ct, active)
         inside = a <= CT_LOOSE_TOLERANCE_DEG
         self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose, active)
         self.last_out = np.where(inside | ~active, self.last_out, self.n)
+        self.last_out4 = np.where((a <= _TIGHT) | ~active, self.last_out4, self.n)
+        self.last_out6 = np.where(inside6 | ~active, self.last_out6, self.n)
         if self.funnel and rho is not None:
             ratio = np.where(active, a / rho, 0.0)
             self.max_ratio = np.maximum(self.max_ratio, ratio)
@@ -149,7 +198,7 @@ class MetricAccumulator:
         if active is not None:
             hit &= active
         if np.any(hit):
-            ct[hit] = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+            ct[hit] = sample_time(self.n - CT_HOLD_SAMPLES + 1, self.h)
         return run_len
 
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
@@ -166,10 +215,15 @@ class MetricAccumulator:
                   else np.asarray(yield_samples)}
         # settled: inside from last_out + 1 to the end, for at least CT_HOLD_SAMPLES samples;
         # a run that left the envelope has no end state to settle in
-        settled = (self.last_out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
-        ts = np.where(settled, (self.last_out + 1) * self.h, np.nan)
+        settle, last = {}, {}
+        for tol, out in zip(SETTLE_TOLERANCES_DEG, (self.last_out, self.last_out4,
+                                                     self.last_out6), strict=True):
+            settled = (out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
+            settle[tol] = np.where(settled, sample_time(out + 1, self.h), np.nan)
+            last[tol] = np.where(out >= 0, sample_time(out, self.h), np.nan)
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
-                       h=self.h, ct_loose_s=self.ct_loose.copy(), settle_s=ts, **kw)
+                       h=self.h, ct_loose_s=self.ct_loose.copy(), settle_s=settle[1e-3],
+                       settle_by_tol=settle, last_out_by_tol=last, **kw)
 
 
 class ScalarMetricAccumulator(MetricAccumulator):
@@ -183,7 +237,7 @@ class ScalarMetricAccumulator(MetricAccumulator):
         self.h, self.funnel, self.n = h, funnel, 0
         self._abs = self._sq = self._u2 = self._max_ratio = 0.0
         self._len = self._len_loose = self._violations = self._skipped = 0
-        self._last_out = -1
+        self._last_out = self._last_out4 = self._last_out6 = -1
         self._ct = self._ct_loose = math.nan
 
     def add(self, e, u, rho=None) -> None:
@@ -194,13 +248,16 @@ class ScalarMetricAccumulator(MetricAccumulator):
         if a <= CT_TOLERANCE_DEG:
             self._len += 1
             if self._len == CT_HOLD_SAMPLES and self._ct != self._ct:  # NaN: not yet converged
-                self._ct = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+                self._ct = float(sample_time(self.n - CT_HOLD_SAMPLES + 1, self.h))
         else:
             self._len = 0
+            self._last_out6 = self.n
+            if a > _TIGHT:
+                self._last_out4 = self.n
         if a <= CT_LOOSE_TOLERANCE_DEG:
             self._len_loose += 1
             if self._len_loose == CT_HOLD_SAMPLES and self._ct_loose != self._ct_loose:
-                self._ct_loose = (self.n - CT_HOLD_SAMPLES + 1) * self.h
+                self._ct_loose = float(sample_time(self.n - CT_HOLD_SAMPLES + 1, self.h))
         else:
             self._len_loose = 0
             self._last_out = self.n
@@ -225,6 +282,8 @@ class ScalarMetricAccumulator(MetricAccumulator):
         self.violations = np.full(1, self._violations)
         self.skipped = np.full(1, self._skipped)
         self.last_out = np.full(1, self._last_out)
+        self.last_out4 = np.full(1, self._last_out4)
+        self.last_out6 = np.full(1, self._last_out6)
         return super().result(clamp_samples, yield_samples)
 
 

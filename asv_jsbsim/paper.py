@@ -29,3 +29,6 @@ TABLE3: dict[str, dict[str, dict[str, float]]] = {
 
 METRIC_LABELS = {"ct_s": "CT t_c [s]", "av_deg": "AV μe [deg]", "sd_deg": "SD σe [deg]",
                  "acc_deg2_s": "ACC Q [deg²·s]"}
+
+#: The paper's controller parameters (§4.2): bandwidths and funnel (marked on tuning maps).
+GAINS = {"omega_o": 40.0, "omega_c": 10.0, "rho0": 1.5, "rho_inf": 0.05, "kappa": 5.0}

@@ -34,7 +34,9 @@ class Actuator:
         scalar = isinstance(delta, float) and isinstance(command, float)
         step = command - delta if scalar else np.asarray(command, float) - delta
         if self.bandwidth_rad_s is not None:
-            step = step * (1.0 - math.exp(-self.bandwidth_rad_s * dt))
+            keep = (math.exp(-self.bandwidth_rad_s * dt) if isinstance(dt, float | int)
+                    else np.exp(-self.bandwidth_rad_s * dt))  # dt per run: a split sample
+            step = step * (1.0 - keep)
         if self.rate_limit_deg_s is not None:
             step = _clip(step, -self.rate_limit_deg_s * dt, self.rate_limit_deg_s * dt)
         return self.clip(delta + step)

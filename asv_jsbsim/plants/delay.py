@@ -7,7 +7,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from .base import Plant, PlantWrapper, Sample
 
-__all__ = ["FineInputDelay", "InputDelay"]
+__all__ = ["FineInputDelay", "FractionalInputDelay", "InputDelay"]
 
 
 class InputDelay(PlantWrapper):
@@ -48,6 +48,8 @@ class FineInputDelay(PlantWrapper):
         self.substeps = int(substeps)
         self.h = plant.h * self.substeps
         d = np.asarray(delay)
+        if plant.n_runs == 1 and d.size == 1:
+            d = d.reshape(())
         if d.dtype.kind not in "iu" or np.any(d < 0):
             raise ConfigurationError("the fine input delay is a whole number >= 0 of steps")
         if d.ndim and d.shape != (plant.n_runs,):
@@ -80,3 +82,53 @@ class FineInputDelay(PlantWrapper):
         return self.plant.describe() | {
             "h_s": self.h, "inner_h_s": self.plant.h, "delay_substeps": self.substeps,
             "input_delay_s": self.delay * self.plant.h}
+
+
+class FractionalInputDelay(PlantWrapper):
+    """``plant`` with its command delayed by ``delay_s`` (any delay ≥ 0; a float or one per run).
+
+    With τ = m·h + τ' (0 ≤ τ' < h) the plant is driven over sample k by u[k−m−1] for τ' and by
+    u[k−m] for the rest of the sample (zero before t = 0), exactly; ``plant`` must offer
+    ``step_split`` (the reduced model does).
+    """
+
+    def __init__(self, plant: Plant, delay_s) -> None:
+        super().__init__(plant)
+        if not hasattr(plant, "step_split"):
+            raise ConfigurationError("a fractional input delay needs a plant with step_split "
+                                     "(the reduced model); use whole samples or a finer grid")
+        tau = np.asarray(delay_s, float)
+        if plant.n_runs == 1 and tau.size == 1:
+            tau = tau.reshape(())
+        if not (np.all(np.isfinite(tau)) and np.all(tau >= 0)):
+            raise ConfigurationError("the input delay must be finite and >= 0")
+        if tau.ndim and tau.shape != (plant.n_runs,):
+            raise ConfigurationError(f"one delay per run needed ({plant.n_runs})")
+        whole = np.floor(tau / self.h + 1e-9)
+        self.samples = whole.astype(int)
+        self.split = np.clip(tau - whole * self.h, 0.0, self.h)
+        if not tau.ndim:
+            self.samples, self.split = int(self.samples), float(self.split)
+        self.delay_s = tau
+        self._length = int(np.max(self.samples)) + 2
+
+    def reset(self) -> Sample:
+        n = self.plant.n_runs
+        self._buffer = np.zeros((self._length, n)) if n > 1 else [0.0] * self._length
+        self._k = 0
+        return self.plant.reset()
+
+    def step(self, u) -> Sample:
+        buf, length, k = self._buffer, self._length, self._k
+        buf[k % length] = u
+        late, early = (k - self.samples) % length, (k - self.samples - 1) % length
+        if self.plant.n_runs > 1:
+            cols = np.arange(self.plant.n_runs)
+            u_late, u_early = buf[late, cols], buf[early, cols]
+        else:
+            u_late, u_early = buf[int(late)], buf[int(early)]
+        self._k = k + 1
+        return self.plant.step_split(u_early, u_late, self.split)
+
+    def describe(self) -> dict:
+        return self.plant.describe() | {"input_delay_s": self.delay_s}

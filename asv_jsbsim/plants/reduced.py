@@ -129,6 +129,9 @@ class ReducedPitchModel:
             np.degrees(np.arctan2(p["gust_vertical_mps"], self.condition.speed_mps)))
         self._k_true = self.K * p["rho_scale"] / p["jz_scale"]
         self._b_true = self._k_true * self.vehicle.m_delta * p["m_delta_scale"]
+        v = self.vehicle  # the perturbed coefficients of eq. (2): the same products, done once
+        self._cm = (v.m0 * p["m0_scale"], v.m_alpha * p["m_alpha_scale"],
+                    v.m_alpha2 * p["m_alpha2_scale"])
 
     def step(self, u) -> Sample:
         u = self._per_run(u) if type(u) is not float else u
@@ -141,6 +144,23 @@ class ReducedPitchModel:
             self.t += dt
         self.t = round(self.t / self.h) * self.h
         return self._sample(applied / self.substeps)
+
+    def step_split(self, u_early, u_late, t_split) -> Sample:
+        """One sample with the command switching inside it: ``u_early`` for the first
+        ``t_split`` s (0 ≤ t_split ≤ h, a float or one per run), then ``u_late`` — an input
+        delay that is not a whole number of samples (:class:`~.delay.FractionalInputDelay`).
+        Each part is integrated like :meth:`step` (``substeps`` RK4 steps, actuator first)."""
+        applied = 0.0
+        for u, span in ((u_early, t_split), (u_late, self.h - t_split)):
+            if type(u) is not float and np.shape(u) != (self.n_runs,):
+                u = self._per_run(u)
+            dt = span / self.substeps
+            for _ in range(self.substeps):
+                self._advance_actuator(u, dt)
+                applied = applied + self.delta * dt
+                self._rk4(dt)
+        self.t = round((self.t + self.h) / self.h) * self.h
+        return self._sample(applied / self.h)
 
     def actuator_limits(self) -> ActuatorLimits:
         """The actuator's travel (absolute, so shifted by the operating point) and rate."""
@@ -172,11 +192,9 @@ class ReducedPitchModel:
 
     def total_disturbance_true(self, x1):
         """f of eq. (4) with the true (perturbed) coefficients, deg/s²."""
-        v, p = self.vehicle, self.p
+        c0, c1, c2 = self._cm
         a = self.alpha(x1)
-        cm = (v.m0 * p["m0_scale"] + v.m_alpha * p["m_alpha_scale"] * a
-              + v.m_alpha2 * p["m_alpha2_scale"] * a * a)
-        return self._k_true * cm + p["qdot_disturbance_deg_s2"]
+        return self._k_true * (c0 + c1 * a + c2 * a * a) + self.p["qdot_disturbance_deg_s2"]
 
     def b_true(self):
         return self._b_true

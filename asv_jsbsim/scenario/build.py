@@ -24,7 +24,7 @@ from ..control.controllers import LADRC, LADRCPPC, ActuatorLimits, Controller
 from ..errors import ConfigurationError, UsageError
 from ..plants.actuator import IDEAL, Actuator
 from ..plants.base import Plant
-from ..plants.delay import FineInputDelay, InputDelay
+from ..plants.delay import FineInputDelay, FractionalInputDelay, InputDelay
 from ..plants.reduced import FlightCondition, ReducedPitchModel, trim_elevator
 from ..plants.sensor import RunSeededSensor, SensedPlant
 from ..plants.vehicle import load_vehicle
@@ -51,8 +51,9 @@ class PlantOptions:
     set after the trim, see :class:`~asv_jsbsim.plants.jsbsim.plant.JSBSimPlant`).
     Reduced model: ``alpha_op_deg`` evaluates it about that trimmed α (δ_op from eq. 2);
     ``actuator`` replaces the scenario's elevator; ``input_delay_samples`` delays the command.
-    Either plant: ``input_delay_s`` (float or one per run) delays the command on a grid of
-    h/``delay_substeps`` (the plant then runs at that step; JSBSim's dt too, unless given).
+    ``input_delay_s`` (float or one per run) delays the command: on the reduced model exactly
+    (the input switches inside the sample); on JSBSim in whole steps of h/``delay_substeps``
+    (JSBSim then runs at that step, its dt too unless given).
     ``sensor_seeds``: one seed per run for the sensor noise (Monte Carlo: run j's noise does
     not depend on its batch).
     """
@@ -116,8 +117,9 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
     pert = {**sc.perturbations, **(options.perturbations or {})}
     vehicle = load_vehicle(cfg.aircraft)
     cond = flight_condition(sc)
-    fine = options.delay_substeps > 1 or np.any(np.asarray(options.input_delay_s) != 0)
-    h = sc.sample_period_s / options.delay_substeps
+    delayed = bool(np.any(np.asarray(options.input_delay_s) != 0))
+    fine = kind == "jsbsim" and (options.delay_substeps > 1 or delayed)
+    h = sc.sample_period_s / (options.delay_substeps if fine else 1)
     if kind == "reduced":
         actuator = options.actuator or _reduced_actuator(sc, vehicle)
         alpha_op = delta_op = 0.0
@@ -132,6 +134,8 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
             alpha_op_deg=alpha_op, delta_op_deg=delta_op, actuator=actuator, perturbations=pert)
         if options.input_delay_samples:
             plant = InputDelay(plant, options.input_delay_samples)
+        if delayed:
+            plant = FractionalInputDelay(plant, options.input_delay_s)
     else:
         if options.n_runs != 1:
             raise ConfigurationError("the JSBSim plant flies one run at a time (n_runs = 1)")

@@ -16,13 +16,13 @@ import traceback
 
 from .. import __version__
 from ..errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, AsvError
-from . import bench, catalogue, montecarlo, reproduce, robustness, run, validate
+from . import bench, catalogue, montecarlo, reproduce, robustness, run, tune, validate
 from .common import log
 
 __all__ = ["build_parser", "main"]
 
 #: Subcommand modules in the order of ``--help``; each has ``register(subparsers)``.
-COMMANDS = (run, reproduce, montecarlo, validate, robustness, bench, catalogue)
+COMMANDS = (run, reproduce, montecarlo, validate, robustness, tune, bench, catalogue)
 
 
 def build_parser() -> argparse.ArgumentParser:

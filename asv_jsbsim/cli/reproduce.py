@@ -27,6 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--overwrite", action="store_true",
                    help="replace earlier results in --out (default: refuse)")
+    p.add_argument("--leso-order", type=int, choices=(3, 4), default=None,
+                   help="give every controller this LESO (4: with z4 ≈ ḟ; default: the "
+                        "scenarios', 3)")
     add_telemetry_flags(p)
     p.set_defaults(func=cmd_reproduce)
 
@@ -37,7 +40,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                        command="asv-jsbsim reproduce") as out:
         tel = make_telemetry(args, out, "reproduction")
         try:
-            report = reproduce(plants, out, telemetry=tel, progress=log.info)
+            report = reproduce(plants, out, telemetry=tel, progress=log.info,
+                               leso_order=args.leso_order)
         finally:
             rrd = tel.close() if tel else None
     print(print_tables(report, plants))

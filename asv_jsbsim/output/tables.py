@@ -12,17 +12,22 @@ from typing import Any
 
 from .. import paper
 
-__all__ = ["LABELS", "comparison_table", "grid", "metrics_table", "num", "ratio"]
+__all__ = ["LABELS", "SETTLE_KEYS", "comparison_table", "grid", "metrics_table", "num", "ratio",
+           "settle_ratio"]
 
 #: Human labels of every metric key the tool writes.
 LABELS: dict[str, str] = {
     **paper.METRIC_LABELS,
-    "ct_1e-3_s": "CT at 1e-3 deg [s]",
+    "ct_1e-3_s": "first within 1e-3 deg [s] (may leave again)",
     "settle_1e-3_s": "settled 1e-3 deg [s]",
+    "settle_1e-4_s": "settled 1e-4 deg [s]",
+    "settle_1e-6_s": "settled 1e-6 deg [s]",
     "acc_rad2_s": "ACC Q [rad²·s]",
     "max_e_over_rho": "max |e1|/ρ",
     "funnel_violation_time_s": "funnel violated [s]",
 }
+#: Settling tolerances of the tables, tightest first (deg) and their keys.
+SETTLE_KEYS = (("settle_1e-6_s", 1e-6), ("settle_1e-4_s", 1e-4), ("settle_1e-3_s", 1e-3))
 
 KEYS = ("ct_s", "av_deg", "sd_deg", "acc_deg2_s")
 
@@ -71,9 +76,10 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ)."""
     names = list(metrics)
     rows = [[LABELS[k]] + [fmt(metrics[n].get(k)) for n in names] for k in KEYS]
-    rows.insert(1, [LABELS["ct_1e-3_s"]] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names])
-    rows.insert(2, [LABELS["settle_1e-3_s"]] + [
-        num(metrics[n].get("settle_1e-3_s"), 4, none="not settled") for n in names])
+    settle = [[LABELS[k]] + [num(metrics[n].get(k), 4, none="not settled") for n in names]
+              for k, _ in reversed(SETTLE_KEYS) if any(k in metrics[n] for n in names)]
+    rows[1:1] = [[LABELS["ct_1e-3_s"]] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names],
+                 *settle]
     rows.append([LABELS["acc_rad2_s"]] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
     if any("max_e_over_rho" in metrics[n] for n in names):
         rows.append([LABELS["max_e_over_rho"]] + [
@@ -91,22 +97,67 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     return f"{title}\n{table}" if title else table
 
 
+def _tol(tol: float) -> str:
+    """1e-4 as '1e-4' (not '0.0001')."""
+    return f"{tol:.0e}".replace("e-0", "e-")
+
+
+def _bound(m: dict, key: str, h: float) -> float | None:
+    """A lower bound of a settling time that was not reached: after the last sample outside."""
+    last = m.get(key.replace("settle_", "last_out_"))
+    return None if last is None else last + h
+
+
+def settle_ratio(a: dict, b: dict, key: str, h: float) -> str:
+    """LADRC : PPC of a settling time; '≥' (or '≤') when one of them never settles."""
+    sa, sb = a.get(key), b.get(key)
+    if sa is not None and sb is not None:
+        return ratio(sa, sb)
+    if sa is None and sb is not None and sb > 0:
+        lb = _bound(a, key, h)
+        return "—" if lb is None else f"≥ {lb / sb:.2f} : 1"
+    if sb is None and sa is not None:
+        lb = _bound(b, key, h)
+        return "—" if not lb else f"≤ {sa / lb:.2f} : 1"
+    return "—"
+
+
 def comparison_table(ours: dict[str, dict], paper_table: dict[str, dict], *,
-                     ppc: str = "ladrc_ppc", markdown: bool = False) -> str:
-    """The paper's table beside ours: LADRC, LADRC-PPC and the LADRC : PPC ratio of each."""
+                     ppc: str = "ladrc_ppc", markdown: bool = False, horizon_s: float = 4.0,
+                     h: float = 1e-3) -> str:
+    """The paper's table beside ours: LADRC, LADRC-PPC and the LADRC : PPC ratio of each.
+
+    CT is the paper's (|e1| ≤ 1e-6° for 10 samples, first time); the settling times hold to
+    the end of the run. Where both do not reach the paper's CT, its ratio is that of the
+    tightest tolerance at which at least one settles ('≥' when LADRC never does). A time not
+    reached shows the horizon ("not in 4 s"). No first-entry time at a loose tolerance.
+    """
     header = ["index", "paper LADRC", "paper PPC", "paper ratio", "ours LADRC", f"ours {ppc}",
               "ours ratio"]
+    lad, pp = ours["ladrc"], ours[ppc]
+    never = f"not in {horizon_s:g} s"
     rows = []
     for k in KEYS:
-        pl, pp = paper_table["ladrc"][k], paper_table["ladrc_ppc"][k]
-        ol, op = ours["ladrc"].get(k), ours[ppc].get(k)
+        pl, pr_ = paper_table["ladrc"][k], paper_table["ladrc_ppc"][k]
+        ol, op = lad.get(k), pp.get(k)
         if k == "acc_deg2_s":  # the paper prints ACC as 1 : (PPC/LADRC)
-            pr = f"1 : {pp / pl:.2f}"
+            pr = f"1 : {pr_ / pl:.2f}"
             orr = "—" if ol is None or op is None else f"1 : {op / ol:.2f}"
+        elif k == "ct_s" and (ol is None or op is None):
+            orr = "—"
+            for key, tol in SETTLE_KEYS:
+                if lad.get(key) is not None or pp.get(key) is not None:
+                    orr = f"{settle_ratio(lad, pp, key, h)} (settled {_tol(tol)}°)"
+                    break
+            pr = ratio(pl, pr_)
         else:
-            pr, orr = ratio(pl, pp), ratio(ol, op)
-        rows.append([LABELS[k], fmt(pl), fmt(pp), pr, fmt(ol), fmt(op), orr])
+            pr, orr = ratio(pl, pr_), ratio(ol, op)
+        show = (lambda x: num(x, 4, none=never)) if k == "ct_s" else fmt
+        rows.append([LABELS[k] + (" (paper: 1e-6°, first 10 samples)" if k == "ct_s" else ""),
+                     fmt(pl), fmt(pr_), pr, show(ol), show(op), orr])
         if k == "ct_s":
-            ol, op = ours["ladrc"].get("ct_1e-3_s"), ours[ppc].get("ct_1e-3_s")
-            rows.append([LABELS["ct_1e-3_s"], "—", "—", "—", fmt(ol), fmt(op), ratio(ol, op)])
+            for key, _ in SETTLE_KEYS:
+                rows.append([LABELS[key] + " (to the end)", "—", "—", "—",
+                             num(lad.get(key), 4, none=never), num(pp.get(key), 4, none=never),
+                             settle_ratio(lad, pp, key, h)])
     return grid(header, rows, markdown)

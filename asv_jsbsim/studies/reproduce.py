@@ -21,6 +21,8 @@ from ..resources import scenario_dir
 from ..scenario.build import PlantOptions, build_plant, fly, run_scenario
 from ..scenario.load import load_scenario
 from ..scenario.schema import Scenario
+from ..sim.metrics import CT_DEFINITION, SETTLE_TOLERANCES_DEG
+from .variants import with_leso_order
 
 __all__ = ["CASES", "print_tables", "reproduce", "sensitivity"]
 
@@ -31,6 +33,22 @@ PPC_VARIANTS = (("ladrc_ppc", "kp = ωc², the tables' gain"),
 SENS_K_FACTORS = (0.5, 0.75, 1.0, 1.5, 2.0)
 SENS_COMMANDS_DEG = (0.5, 1.0, 1.4)
 SENS_HORIZONS_S = (3.0, 4.0, 5.0)
+#: Plants flown again over a longer horizon: on the 6-DOF LADRC settles after 4 s.
+LONG_HORIZON_S = {"jsbsim": 10.0}
+#: How the tables' times are defined (recorded in reproduction.json).
+DEFINITIONS = {
+    "ct": CT_DEFINITION,
+    "settle": "time from which |e1| <= tol deg holds to the end of the run (at least 10 "
+              "samples); null if |e1| is outside at the end; last_out_<tol>_s is the time of "
+              "the last sample outside",
+    "settle_tolerances_deg": list(SETTLE_TOLERANCES_DEG),
+    "ct_1e-3_s": "first time |e1| <= 1e-3 deg for 10 samples (a first entry: it may leave "
+                 "again; not used in the tables)",
+    "times": "sample index × h, rounded to 1e-12 s",
+    "ratio": "LADRC : LADRC-PPC; for CT not reached by both, the ratio of the tightest "
+             "settling tolerance at which one settles; '≥' when LADRC has not settled (bound: "
+             "the time after its last sample outside)",
+}
 
 
 def sensitivity(sc: Scenario, controllers: Sequence[str] = ("ladrc", "ladrc_ppc")) -> dict:
@@ -72,24 +90,55 @@ def _sensitivity_md(sens: dict) -> str:
     return "\n".join(lines)
 
 
+def _case_record(sc: Scenario) -> dict:
+    """What defines a case's numbers, beside its results in reproduction.json."""
+    return {"scenario": sc.name, "description": sc.description, "horizon_s": sc.duration_s,
+            "sample_period_s": sc.sample_period_s, "command": sc.command.model_dump(),
+            "perturbations": dict(sc.perturbations),
+            "events": [e.model_dump() for e in sc.events]}
+
+
+def _tables(metrics: dict, case: str, plant: str, horizon_s: float, h: float,
+            markdown: bool) -> list[tuple[str, str]]:
+    """(title, table) of each LADRC-PPC variant beside LADRC and the paper."""
+    out = []
+    for ppc, label in PPC_VARIANTS:
+        if "ladrc" in metrics and ppc in metrics:
+            out.append((f"{plant}, {horizon_s:g} s ({label})",
+                        comparison_table(metrics, paper.TABLES[case], ppc=ppc,
+                                         markdown=markdown, horizon_s=horizon_s, h=h)))
+    return out
+
+
 def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
               progress: Callable[[str], None] | None = None, figures: bool = True,
-              cases: dict[str, Scenario] | None = None) -> dict:
+              cases: dict[str, Scenario] | None = None, leso_order: int | None = None,
+              long_horizons: dict[str, float] | None = None) -> dict:
     """Run Cases 1–2 on ``plants``; write reproduction.json/.md, figures and CSVs.
 
     ``cases`` replaces the shipped case scenarios (``{"case1": sc, "case2": sc}``); the
-    sensitivity study runs on case 1.
+    sensitivity study runs on case 1. ``leso_order`` gives every controller that LESO.
+    ``long_horizons`` (default :data:`LONG_HORIZON_S`): plants flown a second time over a
+    longer horizon (same scenario otherwise), so slow settling is visible.
     """
     scenarios = {case: load_scenario(scenario_dir() / f"{name}.toml")
                  for case, name in CASES.items()} | (cases or {})
+    if leso_order is not None:
+        scenarios = {c: with_leso_order(sc, leso_order) for c, sc in scenarios.items()}
+    longer = LONG_HORIZON_S if long_horizons is None else long_horizons
     say = progress or (lambda msg: None)
     report: dict = {"paper": {"citation": paper.CITATION, "tables": paper.TABLES},
-                    "cases": {}, "parameters": {}}
+                    "definitions": DEFINITIONS, "cases": {}, "parameters": {}}
     md = ["# Reproduction of Ming & Wang (2020), Tables 1–2", "",
-          f"Plants: {', '.join(plants)}. Every parameter is in `reproduction.json`.", ""]
+          f"Plants: {', '.join(plants)}. Every parameter is in `reproduction.json`. "
+          f"CT is the paper's: {CT_DEFINITION}. 'settled' times hold to the end of the run; "
+          "a ratio with ≥ means that LADRC had not settled by the end (its bound is the time "
+          "after its last sample outside the tolerance).", ""]
     for case, sc in scenarios.items():
-        report["cases"][case] = {"scenario": sc.name, "description": sc.description}
-        md += [f"## {case}: {sc.description}", ""]
+        report["cases"][case] = _case_record(sc)
+        md += [f"## {case}: {sc.description}", "",
+               f"Horizon {sc.duration_s:g} s, h = {sc.sample_period_s:g} s, command "
+               f"{sc.command.model_dump()}.", ""]
         for plant in plants:
             say(f"{case} on {plant} ...")
             obs = None
@@ -111,17 +160,29 @@ def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
             for name, r in res.results.items():
                 case_dir.mkdir(parents=True, exist_ok=True)
                 r.write_csv(case_dir / f"timeseries_{name}.csv")
-            for ppc, label in PPC_VARIANTS:
-                if "ladrc" in metrics and ppc in metrics:
-                    md += [f"### {plant} ({label})", "",
-                           comparison_table(metrics, paper.TABLES[case], ppc=ppc,
-                                            markdown=True), ""]
+            for title, table in _tables(metrics, case, plant, sc.duration_s,
+                                        sc.sample_period_s, True):
+                md += [f"### {title}", "", table, ""]
             for name, m in metrics.items():
                 if "max_e_over_rho" in m:
                     md.append(f"- {plant} {name}: max |e1|/ρ = {m['max_e_over_rho']:.3f}, "
                               f"funnel violated {m['funnel_violation_time_s']:.3f} s, "
                               f"λ clamped in {m['lambda_clamp_samples']} samples")
             md.append("")
+            if plant in longer:
+                horizon = longer[plant]
+                say(f"{case} on {plant}, {horizon:g} s ...")
+                long = {}
+                for name in sc.controllers:
+                    r = fly(sc, name, PlantOptions(kind=plant), duration_s=horizon,
+                            record=False)
+                    long[name] = {**r.metrics.to_dict(), "status": str(r.status[0])}
+                report["cases"][case][f"{plant}_{horizon:g}s"] = long | {"horizon_s": horizon}
+                md += [f"#### Longer horizon ({horizon:g} s; AV, SD and ACC over {horizon:g} s, "
+                       "not the paper's horizon)", ""]
+                for title, table in _tables(long, case, plant, horizon, sc.sample_period_s,
+                                            True):
+                    md += [f"##### {title}", "", table, ""]
     say("sensitivity on the reduced model ...")
     sens = sensitivity(scenarios["case1"])
     report["sensitivity"] = sens
@@ -134,13 +195,16 @@ def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
 
 
 def print_tables(report: dict, plants: Sequence[str]) -> str:
-    """The console version: per case and plant, the paper's table beside ours."""
+    """The console version: per case and plant (and longer horizon), the paper's table beside
+    ours."""
     out = []
-    for case in CASES:
-        for plant in plants:
-            m = report["cases"][case][plant]
-            for ppc, label in PPC_VARIANTS:
-                if "ladrc" in m and ppc in m:
-                    out += [f"\n{case.upper()} on {plant}: LADRC-PPC with {label}",
-                            comparison_table(m, paper.TABLES[case], ppc=ppc)]
+    for case, rec in report["cases"].items():
+        h = rec["sample_period_s"]
+        for key, m in rec.items():
+            plant = key.split("_")[0]
+            if plant not in plants or not isinstance(m, dict) or "ladrc" not in m:
+                continue
+            horizon = m.get("horizon_s", rec["horizon_s"])
+            for title, table in _tables(m, case, plant, horizon, h, False):
+                out += [f"\n{case.upper()} on {title}", table]
     return "\n".join(out)

@@ -19,14 +19,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ... import paper
+from ...control.funnel import ppf
+from ...output.figures import plot_tuning_maps
 from ...scenario.build import PlantOptions, build_plant, controller_names
-from ...scenario.load import parse_scenario
 from ...scenario.schema import Scenario
 from ..montecarlo.execute import process_pool
+from ..variants import with_leso_order, with_sensor_noise
 from .linear import LoopModel, linear_delay_margin
-from .margin import fly_probed, jsbsim_margin, margin_horizon, section_search
+from .margin import WINDOW_S, fly_probed, jsbsim_margin, margin_horizon, section_search
 
-__all__ = ["NOISE_STD_DEG", "TuneGrid", "TuningResult", "loop_model", "tune"]
+__all__ = ["JSBSIM_GRID", "NOISE_STD_DEG", "TuneGrid", "TuningResult", "loop_model", "tune",
+           "with_leso_order"]
 
 #: Sensor noise of the noise response (deg, 1σ, white): a fifth of the paper's ρ∞.
 NOISE_STD_DEG = 0.01
@@ -75,24 +78,13 @@ class TuningResult:
     settings: dict
     wall_s: dict = field(default_factory=dict)
 
-    def plot(self, out_dir) -> list:
-        from ...output.figures import plot_tuning_maps
-
-        return plot_tuning_maps(self, out_dir)
+    def plot(self, out_dir, *, recommended: dict | None = None) -> list:
+        """The heat maps (PNG) of every plant, controller and map."""
+        return plot_tuning_maps(self, out_dir, recommended=recommended)
 
 
 def _with_noise(sc: Scenario, sigma: float) -> Scenario:
-    d = sc.model_dump()
-    d["sensor"] = d["sensor"] | {"noise_std_deg": sigma, "seed": NOISE_SEED}
-    return parse_scenario(d, f"{sc.name} (noise response)")
-
-
-def with_leso_order(sc: Scenario, order: int) -> Scenario:
-    """``sc`` with every controller's LESO of ``order`` (3 or 4)."""
-    d = sc.model_dump()
-    for c in d["controllers"].values():
-        c["leso_order"] = order
-    return parse_scenario(d, f"{sc.name} (LESO order {order})")
+    return with_sensor_noise(sc, sigma, NOISE_SEED)
 
 
 def _row(point: dict, metrics: dict, probe_rate: float) -> dict:
@@ -103,7 +95,11 @@ def _row(point: dict, metrics: dict, probe_rate: float) -> dict:
 
 
 def loop_model(sc: Scenario, controller: str, point: dict) -> LoopModel:
-    """The linearised loop of a reduced-model point about its final command (a = ∂f/∂x1)."""
+    """The linearised loop of a reduced-model point about its final command (a = ∂f/∂x1).
+
+    LADRC-PPC's slope kp/ρ is taken at ρ(t) where the simulated test compares its two
+    windows (t = horizon − W; ρ∞ to < 2 % for κ ≥ 2.5, not for a slow funnel).
+    """
     plant = build_plant(sc, PlantOptions(kind="reduced"))
     cfg = sc.controllers[controller]
     r_end = float(np.asarray(sc.command.sample(np.array([sc.duration_s]))).reshape(-1)[0])
@@ -112,7 +108,8 @@ def loop_model(sc: Scenario, controller: str, point: dict) -> LoopModel:
         2 * da)
     kp = point["omega_c"] ** 2
     if cfg.kind == "ladrc_ppc":
-        kp = (point["rho_inf"] * kp if cfg.kp_rule == "printed" else kp) / point["rho_inf"]
+        rho = ppf(margin_horizon(sc) - WINDOW_S, cfg.rho0, point["rho_inf"], point["kappa"])
+        kp = (point["rho_inf"] * kp if cfg.kp_rule == "printed" else kp) / rho
     return LoopModel(a=float(a), b=float(plant.b_true()), b0=plant.b0, h=sc.sample_period_s,
                      omega_o=point["omega_o"], omega_c=point["omega_c"], kp_eff=kp,
                      leso_order=cfg.leso_order, discretisation=cfg.leso,

@@ -205,3 +205,29 @@ def test_settle_in_a_batch_and_for_a_run_that_left_the_envelope():
     assert m.run(1).settle_s == 0.0
     assert m.run(2).settle_s is None  # it left the envelope at sample 30: nothing to settle
     assert m.run(2).to_dict()["settle_1e-3_s"] is None
+
+
+def test_settle_at_each_tolerance_and_the_last_sample_outside():
+    """A staircase down through the tolerances: each settles when the last sample above it
+    has passed; the paper's CT (first 10 samples ≤ 1e-6) can come before its settling."""
+    h = 1e-3
+    e = [1.0] * 10 + [5e-4] * 20 + [5e-5] * 20 + [5e-7] * 15 + [2e-6] + [1e-7] * 34
+    d = metrics_from_trace(np.asarray(e), np.zeros(len(e)), h).run(0).to_dict()
+    # (times are the decimal sample times: 9 · 0.001 would be 0.009000000000000001)
+    assert d["settle_1e-3_s"] == 0.010 and d["last_out_1e-3_s"] == 0.009
+    assert d["settle_1e-4_s"] == 0.030 and d["last_out_1e-4_s"] == 0.029
+    assert d["settle_1e-6_s"] == 0.066 and d["last_out_1e-6_s"] == 0.065
+    assert d["ct_s"] == 0.050  # 15 samples in before the excursion at sample 65
+    never = metrics_from_trace(np.full(30, 0.5), np.zeros(30), h).run(0).to_dict()
+    assert never["settle_1e-4_s"] is None and never["last_out_1e-4_s"] == 0.029
+    always = metrics_from_trace(np.zeros(30), np.zeros(30), h).run(0).to_dict()
+    assert always["settle_1e-6_s"] == 0.0 and always["last_out_1e-6_s"] is None
+
+
+def test_times_are_sample_indices_without_float_noise():
+    # 1279 · 0.001 = 1.2790000000000001 in binary floating point; the metrics print 1.279
+    assert 1279 * 1e-3 != 1.279
+    e = np.r_[np.ones(1279), np.zeros(100)]
+    m = metrics_from_trace(e, np.zeros_like(e), 1e-3).run(0)
+    assert m.ct_s == 1.279 and m.settle_s == 1.279 and m.ct_loose_s == 1.279
+    assert repr(m.to_dict()["settle_1e-6_s"]) == "1.279"

@@ -150,8 +150,9 @@ def _draw(ax, results: dict[str, RunResult], labels: dict[str, str], stem: str,
         _draw_funnels(ax, results, labels, stem)
     if stem == "log_error":
         for tol, ls in zip(TOLERANCES_DEG, ("-.", ":"), strict=True):
+            name = f"{tol:.0e}".replace("e-0", "e-")
             ax.axhline(tol, color="0.35", lw=0.8, ls=ls,
-                       label=f"{tol:g}° ({'settling' if tol > 1e-6 else 'paper CT'}, grey)")
+                       label=f"{name}° ({'settling' if tol > 1e-6 else 'paper CT'}, grey)")
         ax.set_ylim(1e-9, 3.0)
     if stem == "error":
         ax.set_ylim(-0.5, 1.6)
@@ -316,9 +317,12 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                           + (", ρ∞ = 0.05, κ = 5)" if map_name == "funnel" else ")"))
                     if mine is not None and mine["map"] == map_name:
                         _mark(ax, xs, ys, (mine[xk], mine[yk]), "o", "recommended")
-                axes[0].legend(fontsize=7, loc="upper left", framealpha=0.8)
-                for ax in list(axes)[len(panels):]:
+                spare = list(axes)[len(panels):]
+                for ax in spare:
                     ax.set_axis_off()
+                handles, names = axes[0].get_legend_handles_labels()
+                (spare[0] if spare else fig).legend(handles, names, loc="center", fontsize=8,
+                                                    title="markers (every panel)")
                 where = ("" if map_name == "omega" else
                          f" at ωc = {pts[0]['omega_c']:g}, ωo = {pts[0]['omega_o']:g}")
                 who = controller_label(result.scenario.controllers[name].model_dump())
@@ -337,15 +341,16 @@ def _heat(ax, pts, xs, ys, xk, yk, key, scale) -> None:
     im = ax.imshow(np.ma.masked_invalid(z), origin="lower", aspect="auto", cmap="viridis")
     ax.figure.colorbar(im, ax=ax, shrink=0.85)
     for (i, j), v in np.ndenumerate(z):
-        ax.text(j, i, "—" if np.isnan(v) else f"{v:.3g}", ha="center", va="center", fontsize=6,
+        text = "—" if np.isnan(v) else f"{v:.0f}" if abs(v) >= 1000 else f"{v:.3g}"
+        ax.text(j, i, text, ha="center", va="center", fontsize=6,
                 color="k" if np.isnan(v) else "w")
-    ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs], fontsize=7)
-    ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys], fontsize=7)
+    ax.set_xticks(range(len(xs)), [f"{x:.3g}" for x in xs], fontsize=7)
+    ax.set_yticks(range(len(ys)), [f"{y:.3g}" for y in ys], fontsize=7)
 
 
 def _mark(ax, xs, ys, point, marker: str, label: str) -> None:
     """A marker at a grid point (index coordinates; interpolated between grid values)."""
     x, y = (float(np.interp(np.log(v), np.log(grid), np.arange(len(grid))))
             for v, grid in zip(point, (xs, ys), strict=True))
-    ax.plot([x], [y], marker, ms=14 if marker == "*" else 16, mfc="none" if marker == "o"
-            else "gold", mec="red" if marker == "o" else "k", mew=1.5, ls="", label=label)
+    ax.plot([x], [y], marker, ms=18 if marker == "*" else 20, mfc="none",
+            mec="red" if marker == "*" else "white", mew=1.4, ls="", label=label)

@@ -32,6 +32,7 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
                 "f_true", "rho"):
         assert col in header
     assert (out / "pitch.png").stat().st_size > 1000
+    assert (out / "log_error.png").stat().st_size > 1000  # |e1| against the tolerance lines
     assert "ladrc_ppc" in capsys.readouterr().out
 
 

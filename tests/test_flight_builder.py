@@ -9,8 +9,9 @@ Two probe scenarios that only diverge if a study keeps the part under test:
   5e4 deg/s² (about 50× what the fin can hold): a study that applies the event diverges after
   0.2 s; one that drops it ends "ok".
 
-Each study (run, reproduce, Monte Carlo, robustness, validation) flies both; also the CLI turns
-a missing aircraft, a trim failure and a broken vehicle file into one message and exit 2.
+Each study (run, reproduce, Monte Carlo, robustness, tuning, validation) flies both; also the
+CLI turns a missing aircraft, a trim failure and a broken vehicle file into one message and
+exit 2.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from asv_jsbsim.scenario.load import parse_scenario
 from asv_jsbsim.studies.montecarlo import run_study
 from asv_jsbsim.studies.reproduce import reproduce
 from asv_jsbsim.studies.robustness import DEFAULT_CASES, sensor_study
+from asv_jsbsim.studies.tuning.study import TuneGrid, tune
 from asv_jsbsim.studies.validation import configuration, run_pair
 
 BASE = {"duration_s": 0.6, "controllers": {"ladrc": {"kind": "ladrc"},
@@ -91,6 +93,14 @@ def test_robustness_honours_envelope_and_events():
     assert all(r["status"] == "ok" for r in sensor_study(PLAIN, clean))
     for sc in (ENVELOPE, EVENT):
         assert all(r["status"] == "1/1 diverged" for r in sensor_study(sc, clean))
+
+
+def test_tuning_honours_envelope_and_events():
+    grid = TuneGrid(omega_c=(10.0,), omega_o=(40.0,), rho_inf=(0.05,), kappa=(5.0,))
+    for sc, check in ((ENVELOPE, _envelope_stop), (EVENT, _event_stop)):
+        rows = tune(sc, ["reduced"], ["ladrc"], grid=grid, workers=1).rows["reduced"]["ladrc"]
+        assert [check(r["status"]) for r in rows] == [True], rows
+        assert rows[0]["delay_margin_s"] is None  # a run that diverges tolerates no delay
 
 
 @pytest.mark.jsbsim

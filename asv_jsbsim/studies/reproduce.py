@@ -113,11 +113,13 @@ def _tables(metrics: dict, case: str, plant: str, horizon_s: float, h: float,
 def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
               progress: Callable[[str], None] | None = None, figures: bool = True,
               cases: dict[str, Scenario] | None = None, leso_order: int | None = None,
-              long_horizons: dict[str, float] | None = None) -> dict:
+              long_horizons: dict[str, float] | None = None,
+              with_sensitivity: bool = True) -> dict:
     """Run Cases 1–2 on ``plants``; write reproduction.json/.md, figures and CSVs.
 
     ``cases`` replaces the shipped case scenarios (``{"case1": sc, "case2": sc}``); the
-    sensitivity study runs on case 1. ``leso_order`` gives every controller that LESO.
+    sensitivity study (``with_sensitivity``) runs on case 1. ``leso_order`` gives every controller
+    that LESO.
     ``long_horizons`` (default :data:`LONG_HORIZON_S`): plants flown a second time over a
     longer horizon (same scenario otherwise), so slow settling is visible.
     """
@@ -183,12 +185,13 @@ def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
                 for title, table in _tables(long, case, plant, horizon, sc.sample_period_s,
                                             True):
                     md += [f"##### {title}", "", table, ""]
-    say("sensitivity on the reduced model ...")
-    sens = sensitivity(scenarios["case1"])
-    report["sensitivity"] = sens
-    md += ["## Sensitivity (reduced model, Case 1, LADRC vs LADRC-PPC with kp = ωc²)", "",
-           f"Nominal K = q̄SL/Jz = {sens['K_nominal_per_s2']:.2f} s⁻². {sens['note']}.", "",
-           _sensitivity_md(sens), ""]
+    if with_sensitivity:
+        say("sensitivity on the reduced model ...")
+        sens = sensitivity(scenarios["case1"])
+        report["sensitivity"] = sens
+        md += ["## Sensitivity (reduced model, Case 1, LADRC vs LADRC-PPC with kp = ωc²)", "",
+               f"Nominal K = q̄SL/Jz = {sens['K_nominal_per_s2']:.2f} s⁻². {sens['note']}.",
+               "", _sensitivity_md(sens), ""]
     write_json(out_dir / "reproduction.json", report)
     write_text(out_dir / "reproduction.md", "\n".join(md))
     return report

@@ -40,8 +40,9 @@ SPLITS = (7, 7)
 
 
 def margin_horizon(sc: Scenario) -> float:
-    """The scenario's horizon, extended so that the two windows follow its last event."""
-    last = max((e.t_s for e in sc.events), default=-1.0)
+    """The scenario's horizon, extended so that the two windows follow its last event (and
+    t = 0) by at least 0.5 s."""
+    last = max((e.t_s for e in sc.events), default=0.0)
     return max(sc.duration_s, last + 0.5 + 2.0 * WINDOW_S)
 
 

@@ -11,6 +11,7 @@ pool. Every flight is built by :func:`asv_jsbsim.scenario.build.build_flight`.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -128,12 +129,13 @@ def _reduced(sc: Scenario, controller: str, points: list[dict], sigma: float) ->
     same = margin_horizon(sc) == sc.duration_s  # then the nominal run is the zero-delay test
     margins = section_search(sc, controller, gains, n,
                              stable0=nominal.tolerated if same else None)
-    u_std, th_std = noisy.probe.tail_std()
+    u_std, th_std = (np.atleast_1d(x) for x in noisy.probe.tail_std())
+    rate = np.atleast_1d(nominal.probe.peak_rate)  # one point: a single run on floats
     rows = []
     for i, p in enumerate(points):
-        row = _row(p, nominal.result.metrics.run(i).to_dict(),
-                   float(nominal.probe.peak_rate[i]))
+        row = _row(p, nominal.result.metrics.run(i).to_dict(), float(rate[i]))
         row["stable"] = bool(nominal.tolerated[i])
+        row["status"] = str(nominal.result.status[i])
         lo, hi = margins["lo"][i], margins["hi"][i]
         row["delay_margin_s"] = None if np.isnan(lo) else float(lo)
         row["delay_margin_bracket_s"] = [None if np.isnan(lo) else float(lo),
@@ -168,6 +170,7 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
                        gains=gains, duration_s=sc.duration_s)
     row = _row(point, nominal.result.metrics.to_dict(), float(nominal.probe.peak_rate))
     row["stable"] = bool(nominal.tolerated[0])
+    row["status"] = str(nominal.result.status[0])
     mg = jsbsim_margin(sc, controller, gains, substeps=substeps, guess_s=guess_s)
     row["delay_margin_s"] = mg["lo"]
     row["delay_margin_bracket_s"] = [mg["lo"], mg["hi"]]
@@ -179,6 +182,18 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
     return row
 
 
+class _Inline(cf.Executor):
+    """Runs each task at once in this process (``workers = 1``: no pool to start)."""
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        f: cf.Future = cf.Future()
+        try:
+            f.set_result(fn(*args, **kwargs))
+        except Exception as err:  # handed to the caller by the future, as a pool does
+            f.set_exception(err)
+        return f
+
+
 def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
          controllers: Sequence[str] | None = None, *, grid: TuneGrid | None = None,
          jsbsim_grid: TuneGrid | None = None, noise_std_deg: float = NOISE_STD_DEG,
@@ -186,9 +201,9 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
          progress: Callable[[str], None] | None = None) -> TuningResult:
     """Fly the maps of ``controllers`` (default all of ``sc``) on ``plants``.
 
-    The reduced model's controllers run in parallel (one process each, ``workers``); JSBSim
-    points are tasks of the same pool, their margin search seeded by the reduced model's margin
-    at the same point when it was flown.
+    The reduced model's controllers run in parallel (``workers`` processes; 1: in this
+    process); JSBSim points are tasks of the same pool, their margin search seeded by the
+    reduced model's margin at the same point when it was flown.
     """
     say = progress or (lambda msg: None)
     names = controller_names(sc, controllers)
@@ -199,7 +214,7 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
     # matrix was 15× slower than a single thread on a busy 2-core machine)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    with process_pool(max(workers, 1)) as pool:
+    with process_pool(workers) if workers > 1 else _Inline() as pool:
         if "reduced" in plants:
             t0 = time.perf_counter()
             say(f"reduced model: {', '.join(names)} ...")

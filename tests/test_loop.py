@@ -55,10 +55,6 @@ def assert_same_run(fast, slow) -> None:
         assert np.array_equal(fast.channels[name], arr), name
     for f in dataclasses.fields(fast.metrics):
         a, b = getattr(fast.metrics, f.name), getattr(slow.metrics, f.name)
-        if isinstance(a, dict):  # per-tolerance settling times
-            assert a.keys() == b.keys(), f.name
-            assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a), f.name
-            continue
         assert np.array_equal(a, b, equal_nan=True) if a is not None else b is None, f.name
     assert fast.metrics.to_dict() == slow.metrics.to_dict()
 

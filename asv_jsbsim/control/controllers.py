@@ -226,8 +226,10 @@ class LADRCPPC(LADRC):
         self._r_prev = r
         rho = ppf(t - self._t_funnel, self._rho0, self.rho_inf, self.kappa)
         lam_raw = (r - z1) / rho
-        if self.yield_on_saturation and self.limits is not None:
-            rho, lam_raw = self._maybe_yield(t, r, z1, rho, lam_raw)
+        lim = self.limits
+        if self.yield_on_saturation and lim is not None and (
+                lim.u_min is not None or lim.u_max is not None or lim.rate_deg_s is not None):
+            rho, lam_raw = self._maybe_yield(t, r, z1, rho, lam_raw)  # (an ideal fin never)
         lam, clamped = clamp_normalised_error(lam_raw, self.clamp_margin)
         self.clamp_count = self.clamp_count + clamped
         self.rho, self.lam = rho, lam_raw

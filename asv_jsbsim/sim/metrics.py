@@ -73,10 +73,13 @@ class Metrics:
     ct_loose_s: object = None
     yield_samples: object = None
     settle_s: object = None
-    #: per settling tolerance: the settling time (NaN/None: not settled) and the time of the
-    #: last sample outside it (NaN/None: never outside)
-    settle_by_tol: dict | None = None
-    last_out_by_tol: dict | None = None
+    #: settling at 1e-4 and 1e-6 deg (NaN/None: not settled), and the time of the last sample
+    #: outside each tolerance (NaN/None: never outside)
+    settle_1e4_s: object = None
+    settle_1e6_s: object = None
+    last_out_1e3_s: object = None
+    last_out_1e4_s: object = None
+    last_out_1e6_s: object = None
 
     @property
     def acc_rad2_s(self):
@@ -90,9 +93,6 @@ class Metrics:
             t = pick(x)
             return None if t is None or math.isnan(t) else t
 
-        def per_tol(d):
-            return None if d is None else {tol: time(x) for tol, x in d.items()}
-
         return Metrics(
             ct_s=time(self.ct_s), ct_loose_s=time(self.ct_loose_s), settle_s=time(self.settle_s),
             av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
@@ -100,8 +100,15 @@ class Metrics:
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
             clamp_samples=pick(self.clamp_samples, int),
             yield_samples=pick(self.yield_samples, int), h=self.h,
-            settle_by_tol=per_tol(self.settle_by_tol),
-            last_out_by_tol=per_tol(self.last_out_by_tol))
+            settle_1e4_s=time(self.settle_1e4_s), settle_1e6_s=time(self.settle_1e6_s),
+            last_out_1e3_s=time(self.last_out_1e3_s), last_out_1e4_s=time(self.last_out_1e4_s),
+            last_out_1e6_s=time(self.last_out_1e6_s))
+
+    def settle_at(self, tol: float):
+        """(settling time, last sample outside) at one of :data:`SETTLE_TOLERANCES_DEG`."""
+        i = SETTLE_TOLERANCES_DEG.index(tol)
+        return ((self.settle_s, self.settle_1e4_s, self.settle_1e6_s)[i],
+                (self.last_out_1e3_s, self.last_out_1e4_s, self.last_out_1e6_s)[i])
 
     def to_dict(self) -> dict:
         """JSON-ready dict of one run; ``ct_s`` is null and ``converged`` false if not converged.
@@ -113,9 +120,10 @@ class Metrics:
         m = self.run(0) if np.ndim(self.av_deg) else self
         d = {"ct_s": m.ct_s, "converged": m.ct_s is not None, "ct_1e-3_s": m.ct_loose_s,
              "settle_1e-3_s": m.settle_s}
-        for tol in SETTLE_TOLERANCES_DEG if m.settle_by_tol else ():
-            d[settle_key(tol)] = m.settle_by_tol[tol]
-            d[settle_key(tol).replace("settle_", "last_out_")] = m.last_out_by_tol[tol]
+        for tol in SETTLE_TOLERANCES_DEG:
+            settle, last = m.settle_at(tol)
+            d[settle_key(tol)] = settle
+            d[settle_key(tol).replace("settle_", "last_out_")] = last
         d |= {"av_deg": m.av_deg, "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s,
               "acc_rad2_s": m.acc_rad2_s}
         if m.max_e_over_rho is not None:
@@ -215,15 +223,15 @@ class MetricAccumulator:
                   else np.asarray(yield_samples)}
         # settled: inside from last_out + 1 to the end, for at least CT_HOLD_SAMPLES samples;
         # a run that left the envelope has no end state to settle in
-        settle, last = {}, {}
-        for tol, out in zip(SETTLE_TOLERANCES_DEG, (self.last_out, self.last_out4,
-                                                     self.last_out6), strict=True):
+        settle, last = [], []
+        for out in (self.last_out, self.last_out4, self.last_out6):  # 1e-3, 1e-4, 1e-6 deg
             settled = (out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
-            settle[tol] = np.where(settled, sample_time(out + 1, self.h), np.nan)
-            last[tol] = np.where(out >= 0, sample_time(out, self.h), np.nan)
+            settle.append(np.where(settled, sample_time(out + 1, self.h), np.nan))
+            last.append(np.where(out >= 0, sample_time(out, self.h), np.nan))
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
-                       h=self.h, ct_loose_s=self.ct_loose.copy(), settle_s=settle[1e-3],
-                       settle_by_tol=settle, last_out_by_tol=last, **kw)
+                       h=self.h, ct_loose_s=self.ct_loose.copy(), settle_s=settle[0],
+                       settle_1e4_s=settle[1], settle_1e6_s=settle[2], last_out_1e3_s=last[0],
+                       last_out_1e4_s=last[1], last_out_1e6_s=last[2], **kw)
 
 
 class ScalarMetricAccumulator(MetricAccumulator):

@@ -218,14 +218,19 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
         if "reduced" in plants:
             t0 = time.perf_counter()
             say(f"reduced model: {', '.join(names)} ...")
+            # one task per map (the largest first), the linearisation in chunks of 16 points
             pts = {n: grids["reduced"].points(sc, n) for n in names}
-            sims = {n: pool.submit(_reduced, sc, n, pts[n], noise_std_deg) for n in names}
+            maps = {n: [[p for p in pts[n] if p["map"] == m] for m in ("omega", "funnel")]
+                    for n in names}
+            sims = {n: [pool.submit(_reduced, sc, n, m, noise_std_deg) if m else None
+                        for m in maps[n]] for n in names}
             lins = {n: [pool.submit(_linear, sc, n, pts[n][i:i + 16])
                         for i in range(0, len(pts[n]), 16)] for n in names}
             rows["reduced"] = {}
             for n in names:
+                sim = [r for f in sims[n] if f is not None for r in f.result()]
                 lin = [r for f in lins[n] for r in f.result()]
-                rows["reduced"][n] = [a | b for a, b in zip(sims[n].result(), lin, strict=True)]
+                rows["reduced"][n] = [a | b for a, b in zip(sim, lin, strict=True)]
             wall["reduced"] = time.perf_counter() - t0
         if "jsbsim" in plants:
             t0 = time.perf_counter()

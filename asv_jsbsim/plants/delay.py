@@ -111,10 +111,13 @@ class FractionalInputDelay(PlantWrapper):
             self.samples, self.split = int(self.samples), float(self.split)
         self.delay_s = tau
         self._length = int(np.max(self.samples)) + 2
+        #: whole samples only: one ordinary step (no split), as :class:`InputDelay`
+        self._whole = bool(np.all(self.split == 0.0))
 
     def reset(self) -> Sample:
         n = self.plant.n_runs
         self._buffer = np.zeros((self._length, n)) if n > 1 else [0.0] * self._length
+        self._cols = np.arange(n)
         self._k = 0
         return self.plant.reset()
 
@@ -123,11 +126,14 @@ class FractionalInputDelay(PlantWrapper):
         buf[k % length] = u
         late, early = (k - self.samples) % length, (k - self.samples - 1) % length
         if self.plant.n_runs > 1:
-            cols = np.arange(self.plant.n_runs)
-            u_late, u_early = buf[late, cols], buf[early, cols]
+            cols = self._cols
+            u_late = buf[late, cols]
+            u_early = None if self._whole else buf[early, cols]
         else:
             u_late, u_early = buf[int(late)], buf[int(early)]
         self._k = k + 1
+        if self._whole:
+            return self.plant.step(u_late)
         return self.plant.step_split(u_early, u_late, self.split)
 
     def describe(self) -> dict:

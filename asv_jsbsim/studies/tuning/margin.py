@@ -9,7 +9,7 @@ window to the next (measured), but it rides the edge. Runs last until 2W after t
 scenario's last event (+0.5 s), so that no event falls into the windows.
 
 The reduced model flies many delays at once: every grid point tries a ladder of delays
-(0.25 ms … 128 ms, doubling) in one vectorised batch, then the bracket of its first failing
+(1 ms … 128 ms, doubling) in one vectorised batch, then the bracket of its first failing
 delay is split into 8 parts twice (two more batches): a section search to 1/64 of the margin.
 JSBSim runs one delay at a time: a ladder below and above a guess (the reduced model's
 margin), then bisection. The delay margin is the largest delay tolerated below the first one
@@ -28,14 +28,23 @@ from ...plants.base import PlantWrapper, Sample
 from ...scenario.build import PlantOptions, build_flight
 from ...scenario.schema import Scenario
 
-__all__ = ["DECAY", "LADDER_S", "WINDOW_S", "Probe", "Tolerance", "fly_probed",
-           "jsbsim_margin", "margin_horizon", "section_search"]
+__all__ = ["DECAY", "LADDER_S", "MAX_DELAY_S", "WINDOW_S", "Probe", "Tolerance", "fly_probed",
+           "jsbsim_margin", "ladder", "margin_horizon", "section_search"]
 
 WINDOW_S = 1.0
 DECAY = 0.95
 FLOOR_DEG = 1e-9
 EDGE_LAMBDA = 0.9
-LADDER_S = (0.0, 0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3, 8e-3, 16e-3, 32e-3, 64e-3, 128e-3)
+#: The largest delay tried (s); a margin beyond it is reported as "≥".
+MAX_DELAY_S = 0.128
+
+
+def ladder(h: float) -> tuple[float, ...]:
+    """0 and whole samples h·2^k up to :data:`MAX_DELAY_S` (no split sample: one RK4 step)."""
+    return (0.0, *(h * 2**k for k in range(40) if h * 2**k <= MAX_DELAY_S * (1 + 1e-9)))
+
+
+LADDER_S = ladder(1e-3)
 SPLITS = (7, 7)
 
 
@@ -139,30 +148,25 @@ def _first_failure(ok: np.ndarray, delays: np.ndarray, lo: np.ndarray, hi: np.nd
 
 
 def section_search(sc: Scenario, controller: str, gains: Mapping[str, np.ndarray],
-                   n_points: int, *, stable0: np.ndarray | None = None, ladder=LADDER_S,
-                   splits=SPLITS) -> dict:
+                   n_points: int, *, splits=SPLITS) -> dict:
     """Delay margins of ``n_points`` reduced-model grid points (per-point ``gains``).
 
-    ``stable0``: which points tolerate no delay, if known (a run of :func:`fly_probed`); the
-    others are not searched. Returns ``lo``/``hi`` (s): the largest delay tolerated and the
-    first one not, per point; ``lo`` is NaN where even no delay is tolerated, ``hi`` inf where
-    no ladder delay failed (the margin is then at least the largest one). ``runs``: flights.
+    Returns ``lo``/``hi`` (s): the largest delay tolerated and the first one not, per point;
+    ``lo`` is NaN where even no delay is tolerated, ``hi`` inf where no ladder delay failed
+    (the margin is then at least the largest one); ``runs``: flights flown. ``first`` is the
+    first batch (:class:`Tolerance`, ``width`` runs per point, point i's delay-0 run at
+    i·width): every delay of :func:`ladder` is whole samples, so its delay-0 runs are the
+    undelayed flights, bit for bit.
     """
     lo, hi = np.full(n_points, np.nan), np.full(n_points, np.inf)
-    ladder = np.asarray(ladder, float)
+    delays = np.tile(np.asarray(ladder(sc.sample_period_s), float), (n_points, 1))
     todo = np.arange(n_points)
-    if stable0 is not None:
-        todo = np.flatnonzero(stable0)
-        lo[todo], hi[~np.asarray(stable0)] = 0.0, 0.0
-        ladder = ladder[ladder > 0]
-    delays = np.tile(ladder, (todo.size, 1))
-    runs = 0
+    runs, first = 0, None
     for k in range(len(splits) + 1):
         if k:  # split the brackets still open
             todo = np.flatnonzero(np.isfinite(hi) & np.isfinite(lo))
-        if not todo.size:
-            break
-        if k:
+            if not todo.size:
+                break
             parts = splits[k - 1] + 1
             frac = np.arange(1, parts) / parts
             delays = lo[todo, None] + (hi[todo] - lo[todo])[:, None] * frac
@@ -170,24 +174,29 @@ def section_search(sc: Scenario, controller: str, gains: Mapping[str, np.ndarray
         g = {name: np.repeat(np.asarray(v)[todo], width) for name, v in gains.items()}
         options = PlantOptions(kind="reduced", n_runs=todo.size * width,
                                input_delay_s=delays.reshape(-1))
-        ok = fly_probed(sc, controller, options, gains=g).tolerated.reshape(todo.size, width)
+        tol = fly_probed(sc, controller, options, gains=g)
+        first = first or {"tolerance": tol, "width": width}
+        ok = tol.tolerated.reshape(todo.size, width)
         runs += ok.size
         sub_lo, sub_hi = lo[todo], hi[todo]  # copies (fancy indexing)
         _first_failure(ok, delays, sub_lo, sub_hi)
         lo[todo], hi[todo] = sub_lo, sub_hi
-    return {"lo": lo, "hi": hi, "runs": runs}
+    return {"lo": lo, "hi": hi, "runs": runs, "first": first["tolerance"],
+            "width": first["width"]}
 
 
 def jsbsim_margin(sc: Scenario, controller: str, gains: Mapping[str, float], *,
-                  substeps: int, guess_s: float | None = None, rel_tol: float = 0.02) -> dict:
+                  substeps: int, guess_s: float | None = None, rel_tol: float = 0.02,
+                  stable0: bool | None = None) -> dict:
     """The delay margin of one JSBSim point: the first failing delay of a ladder, then
     bisection to ``rel_tol``, on the grid dt = h/``substeps``.
 
     The delay is *extra* to the nominal loop's own latency of one JSBSim frame (h at dt = h):
     on the fine grid D steps of delay plus the one-frame latency dt act like an extra
     (D + 1)·dt − h. The ladder is (¼, ½, ¾, 1, 1.5, 2, 4)× ``guess_s`` (the reduced model's
-    margin), or :data:`LADDER_S`; tolerance is not assumed to be monotonic below the first
+    margin), or :func:`ladder`; tolerance is not assumed to be monotonic below the first
     failure (with the funnel yield it is not on JSBSim), so the ladder starts low.
+    ``stable0``: whether the undelayed flight is tolerated, if already known.
     """
     h = sc.sample_period_s
     dt = h / substeps
@@ -203,12 +212,12 @@ def jsbsim_margin(sc: Scenario, controller: str, gains: Mapping[str, float], *,
         return bool(fly_probed(sc, controller, opts, gains=gains).tolerated[0])
 
     out = {"lo": None, "hi": 0.0, "step_s": dt}
-    if not tolerates(0.0):
+    if not (tolerates(0.0) if stable0 is None else stable0):
         return out | {"runs": runs[0]}
-    ladder = ([snap(guess_s * f) for f in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)]
-              if guess_s else [snap(x) for x in LADDER_S[1:]])
+    tries = ([snap(guess_s * f) for f in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 4.0)]
+             if guess_s else [snap(x) for x in ladder(h)[1:]])
     lo, hi = 0.0, None
-    for cand in sorted({x for x in ladder if x > 0}):
+    for cand in sorted({x for x in tries if x > 0}):
         if not tolerates(cand):
             hi = cand
             break

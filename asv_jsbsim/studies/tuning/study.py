@@ -84,10 +84,6 @@ class TuningResult:
         return plot_tuning_maps(self, out_dir, recommended=recommended)
 
 
-def _with_noise(sc: Scenario, sigma: float) -> Scenario:
-    return with_sensor_noise(sc, sigma, NOISE_SEED)
-
-
 def _row(point: dict, metrics: dict, probe_rate: float) -> dict:
     row = {k: point[k] for k in ("map", *_GAIN_KEYS)}
     row |= {k: metrics.get(k) for k in _METRIC_KEYS}
@@ -118,24 +114,29 @@ def loop_model(sc: Scenario, controller: str, point: dict) -> LoopModel:
 
 
 def _reduced(sc: Scenario, controller: str, points: list[dict], sigma: float) -> list[dict]:
-    """The simulated part of a reduced-model map (one vectorised batch per step)."""
+    """The simulated part of a reduced-model map: the margin search (whose first batch holds
+    the undelayed flights when the margin runs last the scenario's horizon) and the noise
+    response, each a vectorised batch."""
     n = len(points)
     gains = {k: np.array([p[k] for p in points]) for k in _GAIN_KEYS}
-    nominal = fly_probed(sc, controller, PlantOptions(kind="reduced", n_runs=n), gains=gains,
-                         duration_s=sc.duration_s)
-    noisy = fly_probed(_with_noise(sc, sigma), controller,
+    margins = section_search(sc, controller, gains, n)
+    if margin_horizon(sc) == sc.duration_s:
+        nominal, stride = margins["first"], margins["width"]
+    else:
+        nominal = fly_probed(sc, controller, PlantOptions(kind="reduced", n_runs=n),
+                             gains=gains, duration_s=sc.duration_s)
+        stride = 1
+    noisy = fly_probed(with_sensor_noise(sc, sigma, NOISE_SEED), controller,
                        PlantOptions(kind="reduced", n_runs=n, sensor_seeds=[0] * n),
                        gains=gains, duration_s=sc.duration_s)
-    same = margin_horizon(sc) == sc.duration_s  # then the nominal run is the zero-delay test
-    margins = section_search(sc, controller, gains, n,
-                             stable0=nominal.tolerated if same else None)
     u_std, th_std = (np.atleast_1d(x) for x in noisy.probe.tail_std())
     rate = np.atleast_1d(nominal.probe.peak_rate)  # one point: a single run on floats
     rows = []
     for i, p in enumerate(points):
-        row = _row(p, nominal.result.metrics.run(i).to_dict(), float(rate[i]))
-        row["stable"] = bool(nominal.tolerated[i])
-        row["status"] = str(nominal.result.status[i])
+        j = i * stride
+        row = _row(p, nominal.result.metrics.run(j).to_dict(), float(rate[j]))
+        row["stable"] = bool(nominal.tolerated[j])
+        row["status"] = str(nominal.result.status[j])
         lo, hi = margins["lo"][i], margins["hi"][i]
         row["delay_margin_s"] = None if np.isnan(lo) else float(lo)
         row["delay_margin_bracket_s"] = [None if np.isnan(lo) else float(lo),
@@ -166,12 +167,15 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
     gains = {k: point[k] for k in _GAIN_KEYS}
     nominal = fly_probed(sc, controller, PlantOptions(kind="jsbsim"), gains=gains,
                          duration_s=sc.duration_s)
-    noisy = fly_probed(_with_noise(sc, sigma), controller, PlantOptions(kind="jsbsim"),
+    noisy = fly_probed(with_sensor_noise(sc, sigma, NOISE_SEED), controller,
+                       PlantOptions(kind="jsbsim"),
                        gains=gains, duration_s=sc.duration_s)
     row = _row(point, nominal.result.metrics.to_dict(), float(nominal.probe.peak_rate))
     row["stable"] = bool(nominal.tolerated[0])
     row["status"] = str(nominal.result.status[0])
-    mg = jsbsim_margin(sc, controller, gains, substeps=substeps, guess_s=guess_s)
+    known = bool(nominal.tolerated[0]) if margin_horizon(sc) == sc.duration_s else None
+    mg = jsbsim_margin(sc, controller, gains, substeps=substeps, guess_s=guess_s,
+                       stable0=known)
     row["delay_margin_s"] = mg["lo"]
     row["delay_margin_bracket_s"] = [mg["lo"], mg["hi"]]
     row["delay_margin_step_s"] = mg["step_s"]
@@ -180,6 +184,13 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
             "noise_u_std_deg": float(u_std), "noise_theta_std_deg": float(th_std),
             "noise_status": str(noisy.result.status[0])}
     return row
+
+
+def _timed(fn, *args):
+    """``fn(*args)`` and the CPU seconds it took in its worker."""
+    t0 = time.process_time()
+    out = fn(*args)
+    return out, time.process_time() - t0
 
 
 class _Inline(cf.Executor):
@@ -210,6 +221,7 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
     grids = {"reduced": grid or TuneGrid(), "jsbsim": jsbsim_grid or grid or JSBSIM_GRID}
     rows: dict[str, dict[str, list[dict]]] = {}
     wall: dict[str, float] = {}
+    cpu = {"reduced": 0.0, "jsbsim": 0.0}
     # the workers are the parallelism: one BLAS thread each (a threaded eig of a 140×140 loop
     # matrix was 15× slower than a single thread on a busy 2-core machine)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
@@ -218,32 +230,38 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
         if "reduced" in plants:
             t0 = time.perf_counter()
             say(f"reduced model: {', '.join(names)} ...")
-            # one task per map (the largest first), the linearisation in chunks of 16 points
+            # one task per controller (both maps in one batch: the per-sample cost of a batch
+            # is mostly a fixed overhead), the linearisation in chunks of 16 points
             pts = {n: grids["reduced"].points(sc, n) for n in names}
-            maps = {n: [[p for p in pts[n] if p["map"] == m] for m in ("omega", "funnel")]
+            sims = {n: [pool.submit(_timed, _reduced, sc, n, pts[n], noise_std_deg)]
                     for n in names}
-            sims = {n: [pool.submit(_reduced, sc, n, m, noise_std_deg) if m else None
-                        for m in maps[n]] for n in names}
-            lins = {n: [pool.submit(_linear, sc, n, pts[n][i:i + 16])
+            lins = {n: [pool.submit(_timed, _linear, sc, n, pts[n][i:i + 16])
                         for i in range(0, len(pts[n]), 16)] for n in names}
             rows["reduced"] = {}
             for n in names:
-                sim = [r for f in sims[n] if f is not None for r in f.result()]
-                lin = [r for f in lins[n] for r in f.result()]
-                rows["reduced"][n] = [a | b for a, b in zip(sim, lin, strict=True)]
+                sim = [f.result() for f in sims[n]]
+                lin = [f.result() for f in lins[n]]
+                cpu["reduced"] += sum(c for _, c in sim + lin)
+                rows["reduced"][n] = [a | b for a, b in zip(
+                    [r for rs, _ in sim for r in rs], [r for rs, _ in lin for r in rs],
+                    strict=True)]
             wall["reduced"] = time.perf_counter() - t0
         if "jsbsim" in plants:
             t0 = time.perf_counter()
             guess = {(n, tuple(r[k] for k in _GAIN_KEYS)): r["delay_margin_s"]
                      for n, rs in rows.get("reduced", {}).items() for r in rs}
-            jobs = {n: [pool.submit(jsbsim_point, sc, n, p, noise_std_deg, jsbsim_substeps,
+            jobs = {n: [pool.submit(_timed, jsbsim_point, sc, n, p, noise_std_deg,
+                                    jsbsim_substeps,
                                     guess.get((n, tuple(p[k] for k in _GAIN_KEYS))))
                         for p in grids["jsbsim"].points(sc, n)] for n in names}
             say(f"JSBSim: {sum(len(v) for v in jobs.values())} points ...")
-            rows["jsbsim"] = {n: [f.result() for f in fs] for n, fs in jobs.items()}
+            done = {n: [f.result() for f in fs] for n, fs in jobs.items()}
+            rows["jsbsim"] = {n: [r for r, _ in v] for n, v in done.items()}
+            cpu["jsbsim"] = sum(c for v in done.values() for _, c in v)
             wall["jsbsim"] = time.perf_counter() - t0
     settings = {"grid": {p: grids[p].__dict__ for p in plants}, "noise_std_deg": noise_std_deg,
                 "noise_seed": NOISE_SEED, "jsbsim_delay_step_s": sc.sample_period_s /
                 jsbsim_substeps, "paper_gains": paper.GAINS, "controllers": names,
-                "plants": list(plants)}
+                "plants": list(plants), "workers": workers,
+                "cpu_s": {p: cpu[p] for p in plants}}
     return TuningResult(sc, rows, settings, wall)

@@ -108,20 +108,22 @@ def recommend(result) -> dict[str, dict]:
 def agreement(rows: list[dict]) -> dict:
     """Simulated vs linearised delay margins over the points where both are finite.
 
-    ``inside``: points whose nominal run kept |e1| < ρ without a λ clamp (the linearisation at
-    λ = 0 describes them); ``edge``: funnel points whose transient reaches the funnel edge,
-    where the barrier gain kp/(ρ(1 − λ²)) is far above the linear one.
+    ``inside``: the linearisation at λ = 0, ρ = ρ(t) describes the test: LADRC, and funnel
+    points whose nominal run kept |e1| < 0.9ρ with the funnel within 5 % of ρ∞ when the test
+    windows start. ``edge``: the transient reaches the funnel edge, where the barrier gain
+    kp/(ρ(1 − λ²)) is far above the linear one (the margin is lost in the transient).
+    ``shrinking``: ρ still falls during the windows (slow κ), a time-varying gain.
     """
-    groups: dict[str, list[float]] = {"inside": [], "edge": []}
+    groups: dict[str, list[float]] = {"inside": [], "edge": [], "shrinking": []}
     for r in rows:
         sim, lin = r.get("delay_margin_s"), r.get("delay_margin_linear_s")
         if not sim or not lin or not r.get("linear_bounded", True):
             continue
-        hi = (r.get("delay_margin_bracket_s") or [None, None])[1]
-        if hi is None:
+        if (r.get("delay_margin_bracket_s") or [None, None])[1] is None:
             continue
-        edge = (r.get("max_e_over_rho") or 0.0) >= 0.9
-        groups["edge" if edge else "inside"].append(sim / lin - 1.0)
+        group = ("edge" if (r.get("max_e_over_rho") or 0.0) >= 0.9 else
+                 "shrinking" if r.get("rho_test_over_rho_inf", 1.0) > 1.05 else "inside")
+        groups[group].append(sim / lin - 1.0)
     return {k: {"points": len(v), "max_abs_rel_diff": max((abs(x) for x in v), default=None),
                 "within_10pct": sum(abs(x) <= AGREEMENT for x in v)}
             for k, v in groups.items()}
@@ -170,13 +172,16 @@ def summary_text(result, recs: dict, *, markdown: bool = False) -> str:
         if plant == "reduced":
             for name, rs in result.rows[plant].items():
                 a = agreement(rs)
-                inside, edge = a["inside"], a["edge"]
+                inside = a["inside"]
+                extra = "".join(
+                    f"; {what}: {a[k]['within_10pct']}/{a[k]['points']} (max "
+                    f"{num(a[k]['max_abs_rel_diff'], 2)})"
+                    for k, what in (("edge", "riding the funnel edge"),
+                                    ("shrinking", "funnel still shrinking")) if a[k]["points"])
                 out.append(
                     f"  delay margin, simulation vs linearisation, {label(result.scenario, name)}:"
                     f" {inside['within_10pct']}/{inside['points']} points within 10 %"
-                    f" (max {num(inside['max_abs_rel_diff'], 2)})"
-                    + (f"; riding the funnel edge: {edge['within_10pct']}/{edge['points']}"
-                       f" (max {num(edge['max_abs_rel_diff'], 2)})" if edge["points"] else ""))
+                    f" (max {num(inside['max_abs_rel_diff'], 2)}){extra}")
     sep = "\n\n" if markdown else "\n"
     return sep.join(out)
 

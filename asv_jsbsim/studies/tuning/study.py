@@ -141,6 +141,10 @@ def _reduced(sc: Scenario, controller: str, points: list[dict], sigma: float) ->
         row["delay_margin_s"] = None if np.isnan(lo) else float(lo)
         row["delay_margin_bracket_s"] = [None if np.isnan(lo) else float(lo),
                                          None if np.isinf(hi) else float(hi)]
+        if sc.controllers[controller].kind == "ladrc_ppc":  # funnel at the first test window
+            rho = ppf(margin_horizon(sc) - 2 * WINDOW_S, sc.controllers[controller].rho0,
+                      p["rho_inf"], p["kappa"])
+            row["rho_test_over_rho_inf"] = rho / p["rho_inf"]
         m = noisy.result.metrics.run(i)
         row |= {"noise_acc_deg2_s": m.acc_deg2_s, "noise_u_std_deg": float(u_std[i]),
                 "noise_theta_std_deg": float(th_std[i]),

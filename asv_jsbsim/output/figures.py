@@ -304,7 +304,7 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                 funnel = any(r.get("max_e_over_rho") is not None for r in pts)
                 panels = [p for p in MAP_PANELS if funnel or p[0] != "max_e_over_rho"]
                 fig = Figure(figsize=(4.2 * 4, 3.6 * 2), layout="tight")
-                axes = fig.subplots(2, 4, squeeze=False).flat
+                axes = list(fig.subplots(2, 4, squeeze=False).flat)
                 xs, ys = sorted({r[xk] for r in pts}), sorted({r[yk] for r in pts})
                 star = (paper.GAINS[xk], paper.GAINS[yk])
                 mine = rec.get("point") if rec.get("controller") == name else None
@@ -317,7 +317,7 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                           + (", ρ∞ = 0.05, κ = 5)" if map_name == "funnel" else ")"))
                     if mine is not None and mine["map"] == map_name:
                         _mark(ax, xs, ys, (mine[xk], mine[yk]), "o", "recommended")
-                spare = list(axes)[len(panels):]
+                spare = axes[len(panels):]
                 for ax in spare:
                     ax.set_axis_off()
                 handles, names = axes[0].get_legend_handles_labels()
@@ -353,4 +353,4 @@ def _mark(ax, xs, ys, point, marker: str, label: str) -> None:
     x, y = (float(np.interp(np.log(v), np.log(grid), np.arange(len(grid))))
             for v, grid in zip(point, (xs, ys), strict=True))
     ax.plot([x], [y], marker, ms=18 if marker == "*" else 20, mfc="none",
-            mec="red" if marker == "*" else "white", mew=1.4, ls="", label=label)
+            mec="red" if marker == "*" else "magenta", mew=1.6, ls="", label=label)

@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plant", choices=["reduced", "jsbsim", "both"], default="reduced",
                    help="plant(s) (default reduced)")
     p.add_argument("--controller", default="all",
-                   help="a controller of the scenario or all (default all)")
+                   help="controllers of the scenario, comma-separated, or all (default all)")
     p.add_argument("--omega-c", type=_floats, default=None, metavar="LIST",
                    help="ωc values, comma-separated (default 2.5 … 28.3, ×√2)")
     p.add_argument("--omega-o", type=_floats, default=None, metavar="LIST",
@@ -76,7 +76,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
                          f"(got {args.jsbsim_substeps})")
     if not 0 < args.noise <= 1.0:
         raise UsageError(f"--noise must be in (0, 1] deg (got {args.noise})")
-    sc, names = scenario_and_controllers(args.scenario, args.controller)
+    sc, names = scenario_and_controllers(args.scenario, args.controller.split(","))
     if args.leso_order is not None:
         sc = with_leso_order(sc, args.leso_order)
     plants = ["reduced", "jsbsim"] if args.plant == "both" else [args.plant]

@@ -303,7 +303,10 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                     continue
                 funnel = any(r.get("max_e_over_rho") is not None for r in pts)
                 panels = [p for p in MAP_PANELS if funnel or p[0] != "max_e_over_rho"]
-                fig = Figure(figsize=(4.2 * 4, 3.6 * 2), layout="tight")
+                # fixed margins: a layout engine would draw the 450 cell labels twice
+                fig = Figure(figsize=(4.2 * 4, 3.6 * 2))
+                fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3,
+                                    hspace=0.35)
                 axes = list(fig.subplots(2, 4, squeeze=False).flat)
                 xs, ys = sorted({r[xk] for r in pts}), sorted({r[yk] for r in pts})
                 star = (paper.GAINS[xk], paper.GAINS[yk])
@@ -327,7 +330,7 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                          f" at ωc = {pts[0]['omega_c']:g}, ωo = {pts[0]['omega_o']:g}")
                 who = controller_label(result.scenario.controllers[name].model_dump())
                 fig.suptitle(f"{result.scenario.name} on {plant}: {who}{where}")
-                paths.append(save(fig, out / f"tune_{plant}_{name}_{map_name}.png"))
+                paths.append(save(fig, out / f"tune_{plant}_{name}_{map_name}.png", dpi=90))
     return paths
 
 

@@ -13,7 +13,7 @@ silently drop part of the scenario::
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -31,14 +31,17 @@ from ..plants.vehicle import load_vehicle
 from ..resources import jsbsim_root
 from ..sim.envelope import Envelope
 from ..sim.loop import Event, Observer, RunResult, simulate
+from .checks import flyable_problem
 from .load import find_scenario, load_scenario
 from .schema import ControllerConfig, Scenario
 
-__all__ = ["PLANTS", "Flight", "PlantOptions", "ScenarioResult", "build_controller",
-           "build_flight", "build_plant", "controller_names", "flight_condition", "fly",
-           "make_controller", "run_scenario", "scenario_envelope", "scenario_events"]
+__all__ = ["LOOPS", "PLANTS", "Flight", "PlantOptions", "ScenarioResult", "build_controller",
+           "build_flight", "build_plant", "controller_names", "flight_condition", "flight_loop",
+           "fly", "make_controller", "run_scenario", "scenario_envelope", "scenario_events"]
 
 PLANTS = ("reduced", "jsbsim")
+#: Where the closed loop runs on the JSBSim plant (``[plant] loop``, ``PlantOptions.loop``).
+LOOPS = ("python", "jsbsim")
 
 
 @dataclass(frozen=True)
@@ -55,7 +58,10 @@ class PlantOptions:
     (the input switches inside the sample); on JSBSim in whole steps of h/``delay_substeps``
     (JSBSim then runs at that step, its dt too unless given).
     ``sensor_seeds``: one seed per run for the sensor noise (Monte Carlo: run j's noise does
-    not depend on its batch).
+    not depend on its batch). ``loop``: "python" or "jsbsim" (JSBSim plant only: the loop runs
+    inside JSBSim, :mod:`asv_jsbsim.sim.inside`). ``plant``: fly this plant instead of the
+    scenario's (e.g. a stock JSBSim aircraft, :mod:`asv_jsbsim.plants.jsbsim.stock`); the
+    scenario's sensor, controller, command, events and envelope still apply.
     """
 
     kind: str | None = None
@@ -69,6 +75,8 @@ class PlantOptions:
     actuator: Actuator | None = None
     input_delay_samples: int = 0
     sensor_seeds: Sequence[int] | None = None
+    loop: str | None = None
+    plant: Plant | None = None
     input_delay_s: Any = 0.0
     delay_substeps: int = 1
 
@@ -114,7 +122,13 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
     """The scenario's plant with ``options`` applied, sensor included."""
     kind = _plant_kind(sc, options.kind)
     cfg = sc.plant
+    if kind != sc.plant.kind or options.alpha_op_deg is None:
+        why = flyable_problem(sc, kind)
+        if why:
+            raise ConfigurationError(f"scenario {sc.name!r}: {why}")
     pert = {**sc.perturbations, **(options.perturbations or {})}
+    if options.plant is not None:
+        return _with_sensor(sc, options.plant, options)
     vehicle = load_vehicle(cfg.aircraft)
     cond = flight_condition(sc)
     delayed = bool(np.any(np.asarray(options.input_delay_s) != 0))
@@ -148,10 +162,16 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
             flat_earth=cfg.flat_earth if options.flat_earth is None else options.flat_earth,
             perturbations=pert, elevator_limit_deg=cfg.elevator_limit_deg,
             elevator_rate_limit_deg_s=cfg.elevator_rate_limit_deg_s,
-            ablation_after_trim=options.ablation_after_trim)
+            ablation_after_trim=options.ablation_after_trim,
+            integrators=cfg.rotational_integrators)
     if fine:
         plant = FineInputDelay(plant, options.delay_substeps,
                                _delay_steps(options.input_delay_s, h))
+    return _with_sensor(sc, plant, options)
+
+
+def _with_sensor(sc: Scenario, plant: Plant, options: PlantOptions) -> Plant:
+    """``plant`` seen through the scenario's sensor (if it has one)."""
     s = sc.sensor
     if s.noise_std_deg or s.bias_deg or s.quantum_deg or s.delay_samples:
         kw = {"noise_std_deg": s.noise_std_deg, "bias_deg": s.bias_deg,
@@ -246,12 +266,17 @@ class Flight:
     duration_s: float
     events: list[Event] = field(default_factory=list)
     envelope: Envelope = field(default_factory=Envelope)
+    loop: str = "python"
 
     def run(self, *, record: bool = True, observers: Sequence[Observer] = (),
             progress: Callable[[int, int], None] | None = None) -> RunResult:
-        res = simulate(self.plant, self.controller, self.command, self.duration_s,
-                       events=self.events, envelope=self.envelope, record=record,
-                       observers=observers, progress=progress)
+        if self.loop == "jsbsim":
+            from ..sim.inside import simulate_inside as run
+        else:
+            run = simulate
+        res = run(self.plant, self.controller, self.command, self.duration_s,
+                  events=self.events, envelope=self.envelope, record=record,
+                  observers=observers, progress=progress)
         res.params["scenario"] = self.scenario.model_dump(mode="json")
         return res
 
@@ -267,7 +292,16 @@ def build_flight(sc: Scenario, controller: str, options: PlantOptions = PlantOpt
     return Flight(sc, plant, build_controller(sc, controller, plant, gains),
                   sc.command if command is None else command,
                   sc.duration_s if duration_s is None else duration_s,
-                  scenario_events(sc), scenario_envelope(sc))
+                  scenario_events(sc), scenario_envelope(sc), flight_loop(sc, options))
+
+
+def flight_loop(sc: Scenario, options: PlantOptions = PlantOptions()) -> str:
+    """Where the loop of this flight runs: ``options.loop`` or the scenario's ``[plant] loop``
+    ("python" on the reduced plant, which has no JSBSim to run it in)."""
+    loop = options.loop or sc.plant.loop
+    if loop not in LOOPS:
+        raise UsageError(f"unknown loop {loop!r} (use 'python' or 'jsbsim')")
+    return loop if _plant_kind(sc, options.kind) == "jsbsim" else "python"
 
 
 def fly(sc: Scenario, controller: str, options: PlantOptions = PlantOptions(), *,
@@ -334,7 +368,7 @@ def run_scenario(
     names = controller_names(sc, controllers)
     opts = options or PlantOptions()
     kind = _plant_kind(sc, plant or opts.kind)
-    opts = PlantOptions(**{**opts.__dict__, "kind": kind})
+    opts = replace(opts, kind=kind)
     out: dict[str, RunResult] = {}
     for name in names:
         obs = observers(name) if observers else ()

@@ -207,7 +207,8 @@ def jsbsim_margin(sc: Scenario, controller: str, gains: Mapping[str, float], *,
 
     def tolerates(extra_s: float) -> bool:
         steps = max(round((extra_s + h) / dt) - 1, 0)
-        opts = PlantOptions(kind="jsbsim", delay_substeps=substeps, input_delay_s=steps * dt)
+        opts = PlantOptions(kind="jsbsim", delay_substeps=substeps, input_delay_s=steps * dt,
+                            loop="python")
         runs[0] += 1
         return bool(fly_probed(sc, controller, opts, gains=gains).tolerated[0])
 

@@ -169,10 +169,10 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
 
     quiet_jsbsim()
     gains = {k: point[k] for k in _GAIN_KEYS}
-    nominal = fly_probed(sc, controller, PlantOptions(kind="jsbsim"), gains=gains,
+    nominal = fly_probed(sc, controller, PlantOptions(kind="jsbsim", loop="python"), gains=gains,
                          duration_s=sc.duration_s)
     noisy = fly_probed(with_sensor_noise(sc, sigma, NOISE_SEED), controller,
-                       PlantOptions(kind="jsbsim"),
+                       PlantOptions(kind="jsbsim", loop="python"),
                        gains=gains, duration_s=sc.duration_s)
     row = _row(point, nominal.result.metrics.to_dict(), float(nominal.probe.peak_rate))
     row["stable"] = bool(nominal.tolerated[0])

@@ -171,3 +171,15 @@ def test_scenario_leso_order_reaches_the_controller():
                                 h=1e-3).leso) is LESO
     with pytest.raises(ValueError):
         ControllerConfig(kind="ladrc", leso_order=5)
+
+
+def test_the_loop_inside_jsbsim_refuses_the_fourth_order_observer():
+    from asv_jsbsim.scenario.checks import scenario_problems
+    from asv_jsbsim.scenario.schema import Scenario
+
+    sc = Scenario(name="x", plant={"kind": "jsbsim", "loop": "jsbsim"},
+                  controllers={"a": {"kind": "ladrc", "leso_order": 4}})
+    assert any("leso_order" in p and "loop" in p for p in scenario_problems(sc))
+    ok = Scenario(name="x", plant={"kind": "jsbsim"},
+                  controllers={"a": {"kind": "ladrc", "leso_order": 4}})
+    assert not any("leso_order" in p for p in scenario_problems(ok))

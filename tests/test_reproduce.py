@@ -68,3 +68,19 @@ def test_on_the_6dof_ladrc_ppc_settles_and_ladrc_does_not():
     assert lad["av_deg"] / ppc["av_deg"] >= 1.4
     assert 1.0 <= ppc["acc_deg2_s"] / lad["acc_deg2_s"] <= 1.1
     assert np.isfinite(lad["last_out_1e-3_s"]) and lad["last_out_1e-3_s"] > 3.9
+
+
+@pytest.mark.jsbsim
+def test_the_loop_inside_jsbsim_reports_the_settling_it_follows():
+    """Its metrics system follows 1e-3° and 1e-6°: those settling times equal the recorded
+    trace's; 1e-4° is not followed, so it is unknown (None with no last sample), never 0."""
+    from asv_jsbsim.sim.metrics import metrics_from_trace
+
+    sc = short("case1_nominal", 2.0)
+    r = fly(sc, "ladrc_ppc", PlantOptions(kind="jsbsim", loop="jsbsim"))
+    inside = r.metrics.to_dict()
+    trace = metrics_from_trace(r.channel("error"), r.channel("u_cmd"), sc.sample_period_s)
+    trace = trace.run(0).to_dict()
+    for key in ("settle_1e-3_s", "last_out_1e-3_s", "settle_1e-6_s", "last_out_1e-6_s"):
+        assert inside[key] == trace[key], key
+    assert inside["settle_1e-4_s"] is None and inside["last_out_1e-4_s"] is None

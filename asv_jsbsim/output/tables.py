@@ -76,7 +76,7 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ)."""
     names = list(metrics)
     rows = [[LABELS[k]] + [fmt(metrics[n].get(k)) for n in names] for k in KEYS]
-    settle = [[LABELS[k]] + [num(metrics[n].get(k), 4, none="not settled") for n in names]
+    settle = [[LABELS[k]] + [_settled(metrics[n], k, "not settled") for n in names]
               for k, _ in reversed(SETTLE_KEYS) if any(k in metrics[n] for n in names)]
     rows[1:1] = [[LABELS["ct_1e-3_s"]] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names],
                  *settle]
@@ -100,6 +100,14 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
 def _tol(tol: float) -> str:
     """1e-4 as '1e-4' (not '0.0001')."""
     return f"{tol:.0e}".replace("e-0", "e-")
+
+
+def _settled(m: dict, key: str, never: str) -> str:
+    """A settling time, ``never`` if it did not settle, "n/a" if it was not followed (no last
+    sample outside either: the metrics system of the loop inside JSBSim has no 1e-4°)."""
+    if m.get(key) is None and m.get(key.replace("settle_", "last_out_")) is None:
+        return "n/a"
+    return num(m.get(key), 4, none=never)
 
 
 def _bound(m: dict, key: str, h: float) -> float | None:
@@ -158,6 +166,6 @@ def comparison_table(ours: dict[str, dict], paper_table: dict[str, dict], *,
         if k == "ct_s":
             for key, _ in SETTLE_KEYS:
                 rows.append([LABELS[key] + " (to the end)", "—", "—", "—",
-                             num(lad.get(key), 4, none=never), num(pp.get(key), 4, none=never),
+                             _settled(lad, key, never), _settled(pp, key, never),
                              settle_ratio(lad, pp, key, h)])
     return grid(header, rows, markdown)

@@ -255,6 +255,7 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
         done = round(status.t_s / h) + 1
     name = {"sum-abs": P.m_sum_abs, "sum-sq": P.m_sum_sq, "sum-u2": P.m_sum_u2,
             "ct": P.m_ct, "ct-loose": P.m_ct_loose, "last-loose": P.m_last_out_loose,
+            "last-tight": P.m_last_out,
             "max": P.m_max_ratio, "viol": P.m_violations, "clamps": P.clamps,
             "yields": P.yields}
     if pre:
@@ -266,7 +267,7 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
         ct_at=_index(val["ct"], t0, h) if val["ct"] >= 0 else -1,
         ct_loose_at=_index(val["ct-loose"], t0, h) if val["ct-loose"] >= 0 else -1,
         last_out_loose=_index(val["last-loose"], t0, h), max_ratio=val["max"],
-        violations=round(val["viol"]))
+        violations=round(val["viol"]), last_out_tight=_index(val["last-tight"], t0, h))
     counts = {"clamp_samples": round(val["clamps"]),
               "yield_samples": round(val["yields"])} if controller.has_funnel else {}
     result.metrics = acc.result(**counts)

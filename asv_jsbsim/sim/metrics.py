@@ -44,6 +44,8 @@ SETTLE_TOLERANCES_DEG = (1e-3, 1e-4, 1e-6)
 #: The paper's CT, §4.4 (1), as recorded in result files.
 CT_DEFINITION = ("first sample time t_c from which |e1| <= 1e-6 deg holds for at least 10 "
                  "consecutive samples (Ming & Wang 2020, §4.4 (1)); null if not reached")
+#: "Last sample outside" of a tolerance that was not followed (results: None, None).
+UNKNOWN = -2
 _TIGHT = 1e-4  # the middle settling tolerance (the scalar loop tests it only when |e1| > 1e-6)
 assert SETTLE_TOLERANCES_DEG == (CT_LOOSE_TOLERANCE_DEG, _TIGHT, CT_TOLERANCE_DEG)
 
@@ -225,7 +227,8 @@ class MetricAccumulator:
         # a run that left the envelope has no end state to settle in
         settle, last = [], []
         for out in (self.last_out, self.last_out4, self.last_out6):  # 1e-3, 1e-4, 1e-6 deg
-            settled = (out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
+            settled = ((out <= self.n - 1 - CT_HOLD_SAMPLES) & (self.skipped == 0)
+                       & (out != UNKNOWN))
             settle.append(np.where(settled, sample_time(out + 1, self.h), np.nan))
             last.append(np.where(out >= 0, sample_time(out, self.h), np.nan))
         return Metrics(ct_s=self.ct.copy(), av_deg=av, sd_deg=sd, acc_deg2_s=self.sum_u2 * self.h,
@@ -285,18 +288,22 @@ class ScalarMetricAccumulator(MetricAccumulator):
     @classmethod
     def from_totals(cls, h: float, *, funnel: bool, n: int, skipped: int, sum_abs: float,
                     sum_sq: float, sum_u2: float, ct_at: int, ct_loose_at: int,
-                    last_out_loose: int, max_ratio: float = 0.0,
-                    violations: int = 0) -> ScalarMetricAccumulator:
+                    last_out_loose: int, max_ratio: float = 0.0, violations: int = 0,
+                    last_out_tight: int = UNKNOWN) -> ScalarMetricAccumulator:
         """The accumulator after ``n`` samples (``skipped`` of them outside the envelope) from
         totals accumulated elsewhere (the ladrc-metrics JSBSim system): the sums, the sample
         index at which each CT hold was completed (−1: never) and the last sample outside the
-        loose tolerance (−1: none)."""
+        loose (1e-3°) and the CT (1e-6°) tolerance (−1: none). The system does not follow
+        1e-4°: its settling time is unknown (None, and so is its last sample outside)."""
         acc = cls(h, funnel=funnel)
         acc.n, acc._skipped = n, skipped
         acc._abs, acc._sq, acc._u2 = sum_abs, sum_sq, sum_u2
-        acc._ct = (ct_at - CT_HOLD_SAMPLES + 1) * h if ct_at >= 0 else math.nan
-        acc._ct_loose = (ct_loose_at - CT_HOLD_SAMPLES + 1) * h if ct_loose_at >= 0 else math.nan
+        acc._ct = (float(sample_time(ct_at - CT_HOLD_SAMPLES + 1, h)) if ct_at >= 0
+                   else math.nan)
+        acc._ct_loose = (float(sample_time(ct_loose_at - CT_HOLD_SAMPLES + 1, h))
+                         if ct_loose_at >= 0 else math.nan)
         acc._last_out, acc._max_ratio, acc._violations = last_out_loose, max_ratio, violations
+        acc._last_out4, acc._last_out6 = UNKNOWN, last_out_tight
         return acc
 
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:

@@ -39,6 +39,7 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
     header = (out / "timeseries_ladrc_ppc.csv").read_text().splitlines()[0].split(",")
     assert set(cols) <= set(header)
     assert (out / "pitch.png").stat().st_size > 1000
+    assert (out / "log_error.png").stat().st_size > 1000  # |e1| against the tolerance lines
     assert "ladrc_ppc" in capsys.readouterr().out
 
 

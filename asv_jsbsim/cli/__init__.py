@@ -27,6 +27,7 @@ from . import (
     robustness,
     run,
     stock,
+    tune,
     validate,
 )
 from .common import log, use_aircraft_root
@@ -34,8 +35,8 @@ from .common import log, use_aircraft_root
 __all__ = ["build_parser", "main"]
 
 #: Subcommand modules in the order of ``--help``; each has ``register(subparsers)``.
-COMMANDS = (run, reproduce, montecarlo, validate, compare, robustness, bench, export, stock,
-            catalogue)
+COMMANDS = (run, reproduce, montecarlo, validate, compare, robustness, tune, bench, export,
+            stock, catalogue)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -37,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_out_flags(p, DEFAULT_OUT)
     add_timeseries_flag(p)
     add_loop_flag(p)
+    p.add_argument("--leso-order", type=int, choices=(3, 4), default=None,
+                   help="give every controller this LESO (4: with z4 ≈ ḟ; default: the "
+                        "scenarios', 3)")
     add_telemetry_flags(p)
     p.set_defaults(func=cmd_reproduce)
 
@@ -51,7 +54,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                 case: with_loop(load_scenario(scenario_dir() / f"{name}.toml"), args.loop)
                 for case, name in CASES.items()}
             report = reproduce(plants, out, telemetry=tel, progress=log.info,
-                               timeseries=args.timeseries, cases=cases)
+                               timeseries=args.timeseries, cases=cases,
+                               leso_order=args.leso_order)
         finally:
             rrd = tel.close() if tel else None
     print(print_tables(report, plants))

@@ -66,6 +66,9 @@ def _controllers(sc: Scenario) -> list[str]:
             out.append(f"controllers.{name}.omega_o: a forward-Euler LESO is unstable for "
                        f"omega_o·h >= 2 (here {c.omega_o * h:.3g}); lower omega_o or use "
                        "leso = 'zoh'")
+        if c.leso_order == 4 and sc.plant.loop == "jsbsim":
+            out.append(f"controllers.{name}.leso_order: the loop inside JSBSim has the paper's "
+                       "third-order LESO only; use plant.loop = 'python' for leso_order = 4")
         if c.kind == "ladrc_ppc" and not c.widen_rho0 and e0 >= c.rho0 * (1 - c.clamp_margin):
             out.append(f"controllers.{name}.rho0: the initial tracking error |x1c(0) − x1(0)| "
                        f"= {e0:.4g} deg is not inside the funnel rho0 = {c.rho0:g} deg (eq. 14 "

@@ -137,6 +137,9 @@ class ControllerConfig(_Model):
     leso: Literal["zoh", "euler"] = Field(
         _PPC.discretisation, description="LESO discretisation: 'zoh' (exact chain, current "
         "correction) or 'euler' (forward Euler of eq. 10, stable for ωo·h < 2)")
+    leso_order: Literal[3, 4] = Field(
+        _PPC.leso_order, description="LESO states: 3 = the paper's (ϑ, ωz, f); 4 adds ḟ and "
+        "tracks a drifting f without lag (number of states, dimensionless)")
     rho0: _f(gt=0, hi=180, doc="LADRC-PPC: funnel start ρ0 (deg), eq. 14") = _PPC.rho0
     rho_inf: _f(gt=0, hi=180, doc="LADRC-PPC: funnel end ρ∞ (deg), eq. 14") = _PPC.rho_inf
     kappa: _f(gt=0, hi=1e4, doc="LADRC-PPC: funnel decay κ (1/s), eq. 14") = _PPC.kappa

@@ -48,10 +48,11 @@ def controller_properties(controller: Any, fin: tuple[float, float, float | None
     classes) on a fin with absolute limits ``fin`` = (min, max, rate or None), sampling every
     ``frames`` JSBSim frames."""
     if type(controller) not in (LADRC, LADRCPPC) or controller.describe().get("leso") not in (
-            "zoh", "euler"):
+            "zoh", "euler") or controller.leso_order != 3:
         raise ConfigurationError(
             "the loop inside JSBSim flies the LADRC and LADRC-PPC of asv_jsbsim.control "
-            f"(third-order LESO, ZOH or Euler), not {type(controller).__name__}")
+            f"(third-order LESO, ZOH or Euler), not {type(controller).__name__}"
+            + (" with a fourth-order LESO" if getattr(controller, "leso_order", 3) != 3 else ""))
     P = _props()
     c = controller
     out = {P.ppc: 0.0, P.omega_o: c.omega_o, P.omega_c: c.omega_c, P.b0: c.b0,
@@ -254,6 +255,7 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
         done = round(status.t_s / h) + 1
     name = {"sum-abs": P.m_sum_abs, "sum-sq": P.m_sum_sq, "sum-u2": P.m_sum_u2,
             "ct": P.m_ct, "ct-loose": P.m_ct_loose, "last-loose": P.m_last_out_loose,
+            "last-tight": P.m_last_out,
             "max": P.m_max_ratio, "viol": P.m_violations, "clamps": P.clamps,
             "yields": P.yields}
     if pre:
@@ -265,7 +267,7 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
         ct_at=_index(val["ct"], t0, h) if val["ct"] >= 0 else -1,
         ct_loose_at=_index(val["ct-loose"], t0, h) if val["ct-loose"] >= 0 else -1,
         last_out_loose=_index(val["last-loose"], t0, h), max_ratio=val["max"],
-        violations=round(val["viol"]))
+        violations=round(val["viol"]), last_out_tight=_index(val["last-tight"], t0, h))
     counts = {"clamp_samples": round(val["clamps"]),
               "yield_samples": round(val["yields"])} if controller.has_funnel else {}
     result.metrics = acc.result(**counts)

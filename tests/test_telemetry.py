@@ -328,6 +328,32 @@ def test_comparison_layout_one_tab_per_group_same_colours(tmp_path):
     verify(path)
 
 
+@pytest.mark.parametrize("layout", ["run", "comparison"])
+def test_recording_is_written_under_a_partial_name_until_closed(tmp_path, layout):
+    """A command killed mid-run leaves no truncated .rrd under the final name, only a hidden
+    ``.partial`` file that the next command in the folder removes."""
+    from asv_jsbsim.files import remove_partials
+
+    path = tmp_path / "run.rrd"
+    tel = Telemetry(RerunMode("save", path=path), recording_name="p", layout=layout)
+    for label, res in list(comparison_results().items())[:2]:
+        tel.log_result(res, label)
+    tel.flush()
+    assert not path.exists()
+    [partial] = [f for f in tmp_path.iterdir() if f.name.endswith(".partial")]
+    assert partial.name.startswith(".run.rrd.")
+    assert tel.close() == path and path.is_file()
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["run.rrd"]
+    verify(path)
+    # "killed": never closed
+    tel2 = Telemetry(RerunMode("save", path=tmp_path / "killed.rrd"), recording_name="k",
+                     layout=layout)
+    tel2.log_result(next(iter(comparison_results().values())), "x")
+    tel2.flush()
+    assert not (tmp_path / "killed.rrd").exists()
+    assert next(f.name for f in remove_partials(tmp_path)).startswith(".killed.rrd.")
+
+
 def test_a_run_logged_twice_is_stored_once(tmp_path):
     """Validation re-uses one reduced-model run for several configurations: one copy of the
     data, which each configuration's views show."""

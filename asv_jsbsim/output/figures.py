@@ -2,7 +2,8 @@
 (Figures 19–24), the validation overlays and poles.
 
 Matplotlib's object API only (``matplotlib.figure.Figure``): importing this module does not
-touch pyplot or the process's backend, and nothing draws on a screen.
+touch pyplot or the process's backend, and nothing draws on a screen. Matplotlib itself is
+imported on the first figure, so commands that draw none start fast.
 """
 
 from __future__ import annotations
@@ -11,13 +12,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import matplotlib
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..files import atomic_path
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
     from ..sim.loop import RunResult
 
 __all__ = ["COLOURS", "TOLERANCES_DEG", "controller_label", "plot_comparison", "plot_histograms",
@@ -38,6 +39,19 @@ PANELS = [
     ("f_estimate", "total disturbance f, z3 [deg/s²]", "z3", "7–8, 15–16"),
     ("f_error", "estimation error f − z3 [deg/s²]", None, "9–10, 17–18"),
 ]
+
+
+def _figure(**kwargs: Any) -> Figure:
+    """A new figure (imports Matplotlib's object API on first use)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
+
+
+def _colormap(name: str) -> Any:
+    import matplotlib
+
+    return matplotlib.colormaps[name]
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
@@ -99,7 +113,7 @@ def plot_comparison(results: dict[str, RunResult], out_dir: str | Path, *,
     labels = _labels(results)
     paths = []
     for stem, ylabel, channel, figs in PANELS:
-        fig = Figure(figsize=(7, 3.6), layout="tight")
+        fig = _figure(figsize=(7, 3.6), layout="tight")
         ax = fig.subplots()
         _draw(ax, results, labels, stem, channel)
         ax.set_xlabel("t [s]")
@@ -109,7 +123,7 @@ def plot_comparison(results: dict[str, RunResult], out_dir: str | Path, *,
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
         paths.append(save(fig, out / f"{stem}.png"))
-    fig = Figure(figsize=(12, 12), layout="tight")
+    fig = _figure(figsize=(12, 12), layout="tight")
     axes = fig.subplots(4, 2, sharex=True)
     for ax, (stem, ylabel, channel, _) in zip(axes.flat, PANELS, strict=False):
         _draw(ax, results, labels, stem, channel)
@@ -186,7 +200,7 @@ def plot_histograms(values: dict[str, dict[str, list[float]]], out: str | Path, 
     paths = []
     for k, per in values.items():
         names = list(per)
-        fig = Figure(figsize=(7, 2.4 * len(names)), layout="tight")
+        fig = _figure(figsize=(7, 2.4 * len(names)), layout="tight")
         axes = fig.subplots(len(names), 1, squeeze=False)
         for ax, name in zip(axes[:, 0], names, strict=True):
             x = per[name]
@@ -216,7 +230,7 @@ def plot_validation(pairs: dict[str, Any], path: Path, *, title: str) -> Path:
     ``pairs[configuration]`` has ``jsbsim``/``reduced`` RunResults, ``trim.alpha_deg`` and
     ``alpha_op_reduced`` (:class:`~asv_jsbsim.studies.validation.pairs.PairRun`).
     """
-    fig = Figure(figsize=(9, 11), layout="tight")
+    fig = _figure(figsize=(9, 11), layout="tight")
     axes = fig.subplots(4, 1, sharex=True)
     for name, colour in (("paper_assumptions", "tab:blue"), ("full", "tab:red")):
         p = pairs.get(name)
@@ -251,9 +265,9 @@ def plot_validation(pairs: dict[str, Any], path: Path, *, title: str) -> Path:
 
 def plot_poles(points: Sequence[dict], path: Path) -> Path:
     """Short-period poles of JSBSim (full physics) and of the reduced model over the sweep."""
-    fig = Figure(figsize=(7, 5), layout="tight")
+    fig = _figure(figsize=(7, 5), layout="tight")
     ax = fig.subplots()
-    cmap = matplotlib.colormaps["tab20"]
+    cmap = _colormap("tab20")
     for i, pt in enumerate(points):
         f = pt["full"]
         c = cmap(i % 20)
@@ -304,7 +318,7 @@ def plot_tuning_maps(result: Any, out_dir: str | Path, *,
                 funnel = any(r.get("max_e_over_rho") is not None for r in pts)
                 panels = [p for p in MAP_PANELS if funnel or p[0] != "max_e_over_rho"]
                 # fixed margins: a layout engine would draw the 450 cell labels twice
-                fig = Figure(figsize=(4.2 * 4, 3.6 * 2))
+                fig = _figure(figsize=(4.2 * 4, 3.6 * 2))
                 fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.9, wspace=0.3,
                                     hspace=0.35)
                 axes = list(fig.subplots(2, 4, squeeze=False).flat)

@@ -33,6 +33,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
+from ...files import PARTIAL_SUFFIX
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
@@ -93,6 +94,7 @@ class Telemetry:
         self._metrics: list[tuple[str, str]] = []  # Monte Carlo histograms: (key, title)
         self._summary = False
         self.rec: rr.RecordingStream | None = None
+        self._writing: Path | None = None  #: the .partial file being streamed to (save)
         if self.mode.kind == "off":
             return
         if not re.fullmatch(r"[A-Za-z0-9_\- \[\]:]{1,180}", app_id):
@@ -129,7 +131,10 @@ class Telemetry:
         # and the final one, which knows the runs, in close(); the other layouts differ too
         # much from a first guess: close() rewrites the file with the final layout in front
         first = blueprint(self.layout, []) if self.layout == "run" else None
-        self.rec.save(self.path, default_blueprint=first)
+        # written under a hidden ``.partial`` name, renamed in close(): a killed command
+        # leaves no truncated .rrd under the final name (the next run in the folder removes it)
+        self._writing = self.path.with_name(f".{self.path.name}.{os.getpid()}{PARTIAL_SUFFIX}")
+        self.rec.save(self._writing, default_blueprint=first)
 
     def _open_sink(self) -> None:
         m, rec = self.mode, self.rec
@@ -183,8 +188,8 @@ class Telemetry:
     def _layout_in_front(self) -> None:
         """Rewrite the saved file as its layout followed by its data: the viewer shows the
         final layout, paused at t = 0, from the first chunk on."""
-        assert self.path is not None and self.rec is not None
-        src, tmp = self.path, self.path.with_name(f".{self.path.name}.tmp")
+        assert self.path is not None and self.rec is not None and self._writing is not None
+        src, tmp = self._writing, self.path.with_name(f".{self.path.name}.tmp{PARTIAL_SUFFIX}")
         out = rr.RecordingStream(self.rec.get_application_id() or APP_ID,
                                  recording_id=self.rec.get_recording_id())
         try:
@@ -193,7 +198,8 @@ class Telemetry:
             out.disconnect()
             os.replace(tmp, src)
         except (OSError, ValueError, RuntimeError) as exc:  # keep the file as written
-            say(f"could not put the layout in front of {src} ({exc}); the viewer lays it out")
+            say(f"could not put the layout in front of {self.path} ({exc}); "
+                "the viewer lays it out")
             tmp.unlink(missing_ok=True)
 
     # what the run logs ask
@@ -325,6 +331,9 @@ class Telemetry:
         self.rec.disconnect()
         if rewrite:
             self._layout_in_front()
+        if self._writing is not None:
+            os.replace(self._writing, self.path)
+            self._writing = None
         self.rec = None
         if self.server is not None:
             if self.keep_serving:

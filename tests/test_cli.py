@@ -34,6 +34,15 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
     df = pd.read_parquet(out / "timeseries.parquet")
     assert set(df["controller"]) == {"ladrc", "ladrc_ppc"} and set(cols) <= set(df.columns)
     assert len(df) == 2 * 1000  # two controllers, 1 s at 1 ms
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "timeseries.parquet")
+    assert table.schema.field("theta_deg").metadata[b"unit"] == b"deg"
+    for name in table.column_names:  # no NaN: LADRC's absent ρ is null
+        if table.schema.field(name).type == "double":
+            assert not pc.any(pc.is_nan(table.column(name))).as_py(), name
+    assert table.column("rho_deg").null_count == 1000
     assert main(["run", str(_short(tmp_path)), "--plant", "reduced", "--out", str(out),
                  "--rerun", "off", "--overwrite", "--timeseries", "csv"]) == 0
     header = (out / "timeseries_ladrc_ppc.csv").read_text().splitlines()[0].split(",")

@@ -310,6 +310,11 @@ def test_cli_study_interrupt_resume_and_summary(tmp_path: Path, capsys, monkeypa
     for k in ("ct_s", "ct_1e-3_s", "av_deg", "acc_deg2_s"):
         assert (tmp_path / "full" / f"mc_{k}.png").stat().st_size > 1000
     assert "Table 3" in (tmp_path / "full" / "summary.md").read_text()
+    pd = pytest.importorskip("pandas")  # the nominal and worst runs' time series, one table
+    df = pd.read_parquet(tmp_path / "full" / "timeseries.parquet")
+    assert {"controller", "run", "selection", "t_s", "theta_deg", "u_cmd_deg"} <= set(df.columns)
+    assert set(df["controller"]) == {"ladrc", "ladrc_ppc"}
+    assert df.groupby(["controller", "run"])["t_s"].is_monotonic_increasing.all()
 
     calls = {"n": 0}
     execute = mc_study.execute_unit

@@ -514,6 +514,7 @@ def test_serve_binds_to_localhost_and_delivers(tmp_path, capsys):
         tel.server = server
         tel.stop_server()
     assert server.poll() is not None
+    assert not server.log_path.exists()  # the server's log goes with it
     for port in (grpc, web):  # released
         with socket.socket() as s:
             s.bind(("127.0.0.1", port))

@@ -127,8 +127,9 @@ def write_parquet(results, path: str | Path, metadata: Mapping[str, str] | None 
             meta = {"unit": "s", "description": "sample time t_k = k·h"}
         typ = pa.from_numpy_dtype(values.dtype) if values.dtype != object else pa.string()
         fields.append(pa.field(name, typ, metadata=meta or None))
-    table = pa.table({k: pa.array(v, type=f.type) for (k, v), f in zip(cols.items(), fields,
-                                                                      strict=True)},
+    # a channel a run does not have (ρ, λ of LADRC) is null, not NaN
+    table = pa.table({k: pa.array(v, type=f.type, from_pandas=True)
+                      for (k, v), f in zip(cols.items(), fields, strict=True)},
                      schema=pa.schema(fields, metadata=dict(metadata or {})))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)

@@ -346,16 +346,20 @@ class Telemetry:
     def stop_server(self) -> None:
         """Stop the web viewer / gRPC server this object started (serve mode)."""
         proc, self.server = self.server, None
-        if proc is None or proc.poll() is not None:
+        if proc is None:
             return
-        try:
-            os.killpg(proc.pid, signal.SIGTERM)  # own session: the pgid is the pid
-            proc.wait(timeout=5)
-        except (ProcessLookupError, PermissionError):
-            pass
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=5)
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGTERM)  # own session: the pgid is the pid
+                proc.wait(timeout=5)
+            except (ProcessLookupError, PermissionError):
+                pass
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=5)
+        log_path = getattr(proc, "log_path", None)  # the server's log, kept while it serves
+        if log_path is not None:
+            log_path.unlink(missing_ok=True)
 
     def __enter__(self) -> Telemetry:
         return self

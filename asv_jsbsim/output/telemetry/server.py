@@ -77,6 +77,7 @@ def start_server(m: RerunMode, timeout_s: float = 15.0) -> subprocess.Popen:
             raise RuntimeError(f"the Rerun server exited (rc {proc.returncode}); is port "
                                f"{m.port} or {m.web_port} taken? Log {log.name}:\n{tail}")
         if listening(near, m.port, 0.1) and listening(near, m.web_port, 0.1):
+            proc.log_path = Path(log.name)  # type: ignore[attr-defined]  # removed on stop
             return proc
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGTERM)

@@ -249,7 +249,7 @@ def test_linearisation_matches_reduced_model(capsys):
     A, B, xn, un = linearise(fdm)
     iq, ia, ide = xn.index("Q"), xn.index("Alpha"), un.index("DeCmd")
     # reduced model f = K (m0 + ma a + ma2 a^2), b = K md, K = qbar S L / Jz (eqs. 2-4), with
-    # the ISA qbar at 12 km / 1000 m/s and the brief's S, L, Jz
+    # the ISA qbar at 12 km / 1000 m/s and S, L, Jz as documented in docs/parameters.md
     K = dynamic_pressure(isa(H_PAPER)[2], V_PAPER) * S_REF * L_REF / JZ  # 1/s^2 per unit Cm
     m_alpha = K * (PAPER_MA + 2 * PAPER_MA2 * tp.alpha_deg) / DEG  # rad/s^2 per rad
     m_delta = K * PAPER_MD * 20.0  # rad/s^2 per unit DeCmd (1 = 20 deg)

@@ -1,4 +1,4 @@
-"""Robustness (issue 8): LESO windup under saturation, sensor noise, bias, quantisation, delay.
+"""Robustness: LESO windup under saturation, sensor noise, bias, quantisation, delay.
 
 Everything runs on the reduced model (fast) except the tests marked ``jsbsim``. Metrics and
 errors are on the *true* ϑ (``Sample.theta``); the controller sees the measurement. Thresholds

@@ -59,12 +59,12 @@ def test_one_frame_latency_of_the_outside_loop(plant):
 
 
 def test_applied_elevator_respects_the_limit(plant):
-    p = JSBSimPlant(elevator_limit_deg=abs(plant.trim_point.elevator_deg) + 0.5)
+    limit = abs(plant.trim_point.elevator_deg) + 0.5  # (the limit holds in the trim too)
+    p = JSBSimPlant(elevator_limit_deg=limit)
     s = p.reset()
     for _ in range(200):
         s = p.step(5.0)
-    assert s.extras["elevator_deg"] == pytest.approx(abs(p.trim_point.elevator_deg) + 0.5,
-                                                     abs=1e-9)
+    assert s.extras["elevator_deg"] == pytest.approx(limit, abs=1e-9)
     assert s.u_applied < 5.0
 
 
@@ -194,3 +194,22 @@ def test_ablation_after_trim_keeps_the_full_physics_trim_and_survives_resets():
     assert p.describe()["ablation_after_trim"] == {"asv/ablation/pitch-damping": 0.0}
     with pytest.raises(KeyError):
         JSBSimPlant(ablation_after_trim={"asv/ablation/pitch-dampnig": 0.0})
+
+
+def test_the_plant_flies_the_aircraft_it_names(tmp_path):
+    """A copy of the ASV under another name with twice the pitch inertia: the JSBSim plant
+    loads that aircraft (JSBSim's own inertia property), and its b0 (eq. 4) halves with it."""
+    import shutil
+
+    from asv_jsbsim.resources import default_jsbsim_root
+
+    src = default_jsbsim_root() / "aircraft" / "asv"
+    dst = tmp_path / "aircraft" / "asv2"
+    shutil.copytree(src, dst)
+    (dst / "asv.xml").rename(dst / "asv2.xml")
+    xml = dst / "asv2.xml"
+    xml.write_text(xml.read_text().replace("9834.1619903 </iyy>", "19668.3239806 </iyy>"))
+    base, twice = JSBSimPlant(), JSBSimPlant("asv2", root=tmp_path)
+    iyy = [p.fdm["inertia/iyy-slugs_ft2"] for p in (base, twice)]
+    assert iyy[1] == pytest.approx(2 * iyy[0], rel=1e-9)
+    assert twice.b0 == pytest.approx(base.b0 / 2, rel=1e-6)

@@ -68,6 +68,15 @@ value = 1.0
     ("name = 'x'\n[controllers.p]\nkind = 'ladrc_ppc'\nrho0 = 0.01\nrho_inf = 0.05", "rho0"),
     ("name = 'x'\nduration_s = 2\n[[events]]\nt_s = 5\nset = 'rho_scale'\nvalue = 1", "events.0"),
     ("name = = 'x'", "not valid TOML"),
+    # a later step the restarted funnel cannot contain (it would stop the run half-way)
+    ("name = 'x'\n[command]\nkind = 'step'\namplitude_deg = 2\nstart_s = 0.5\n"
+     "[controllers.p]\nkind = 'ladrc_ppc'", "the command jumps by 2 deg"),
+    ("name = 'x'\n[command]\nkind = 'doublet'\n[controllers.p]\nkind = 'ladrc_ppc'",
+     "the command jumps by 2 deg"),
+    # a restart at every sample of a moving command would keep the funnel at rho0
+    ("name = 'x'\n[plant]\nkind = 'jsbsim'\nelevator_limit_deg = 0.5", "beyond the ±0.5 deg"),
+    ("name = 'x'\n[command]\nkind = 'sine'\n[controllers.p]\nkind = 'ladrc_ppc'\n"
+     "restart_on_step = true", "restart_on_step: the sine command moves every sample"),
 ])
 def test_individual_errors(tmp_path: Path, text: str, fragment: str | None):
     f = tmp_path / "s.toml"
@@ -121,3 +130,50 @@ def test_random_documents_give_a_scenario_or_a_scenario_error(doc):
         assert err.problems and all(isinstance(p, str) and p for p in err.problems)
     else:
         assert sc.duration_s > 0
+
+
+@pytest.mark.parametrize("command", [
+    {"kind": "sine", "amplitude_deg": 0.5, "frequency_hz": 0.5},
+    {"kind": "ramp", "rate_deg_s": 0.5, "start_s": 0.0, "end_s": 2.0},
+    {"kind": "piecewise", "times_s": [0.0, 1.0], "values_deg": [0.0, 0.5],
+     "interpolation": "linear"},
+])
+def test_a_continuous_command_keeps_the_funnel_shrinking(command):
+    """With the default settings the funnel of a moving command is not restarted at every
+    sample: ρ follows eq. 14 from t = 0 (ρ(2.5 s) = (ρ0 − ρ∞)e^{−12.5} + ρ∞)."""
+    from asv_jsbsim import fly
+    from asv_jsbsim.control.funnel import ppf
+    from asv_jsbsim.scenario.load import parse_scenario
+
+    sc = parse_scenario({"name": "t", "duration_s": 3.0, "command": command})
+    rho = fly(sc, "ladrc_ppc").channel("rho")
+    assert rho[2500] == pytest.approx(ppf(2.5, 1.5, 0.05, 5.0), rel=1e-12)
+
+
+def test_the_python_api_refuses_a_restart_on_a_continuous_command(case1_condition):
+    from asv_jsbsim import LADRCPPC, ReducedPitchModel, simulate
+    from asv_jsbsim.errors import ConfigurationError
+    from asv_jsbsim.plants.vehicle import load_vehicle
+    from asv_jsbsim.sim.commands import Sine
+
+    plant = ReducedPitchModel(load_vehicle(), case1_condition)
+    with pytest.raises(ConfigurationError, match="restart_on_step=False"):
+        simulate(plant, LADRCPPC(plant.b0), Sine(), 0.1)
+    r = simulate(plant, LADRCPPC(plant.b0, restart_on_step=False), Sine(), 0.1)
+    assert r.ok
+
+
+def test_a_run_that_left_the_envelope_does_not_stop_the_batch_at_a_step():
+    """Two runs, the second with a reversed elevator (it diverges): at the later command step
+    LADRC-PPC flags only that run, as LADRC does, instead of failing the whole batch."""
+    import numpy as np
+
+    from asv_jsbsim import PlantOptions, fly
+    from asv_jsbsim.scenario.load import parse_scenario
+
+    sc = parse_scenario({"name": "t", "duration_s": 3.0,
+                         "command": {"kind": "step", "amplitude_deg": 1.0, "start_s": 2.0}})
+    opts = PlantOptions(n_runs=2, perturbations={"m_delta_scale": np.array([1.0, -1.0])})
+    for name in ("ladrc", "ladrc_ppc"):
+        r = fly(sc, name, opts, record=False)
+        assert r.status[0].ok and not r.status[1].ok, (name, r.status)

@@ -3,7 +3,7 @@
   Cruise condition of the paper, sect. 4.2: H = 12 km, V = 1000 m/s, level (flight-path angle 0).
   Altitude is geometric, above sea level; latitude/longitude 0, heading north.
   The trim request makes the stock jsbsim CLI trim (longitudinal) after loading this file;
-  the Python API (asv_jsbsim.fdm.set_cruise_ic) reads the altitude and speed from here and
+  the Python API (asv_jsbsim.plants.jsbsim.fdm.set_cruise_ic) reads the altitude and speed from here and
   trims explicitly.
 -->
 <initialize name="cruise_12km">

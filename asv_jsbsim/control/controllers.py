@@ -152,7 +152,7 @@ class LADRCPPC(LADRC):
     one constant command from t = 0). ``widen_rho0``: instead of rejecting an initial error
     outside ρ0, widen ρ0 to |e0|/0.9 and record it in ``rho0_used``. ``yield_on_saturation``
     (not in the paper): while the commands exceed the fin's ``limits`` (travel or slew rate,
-    :class:`~asv_jsbsim.plant.ActuatorLimits` in u coordinates, from the plant) for
+    :class:`ActuatorLimits` in u coordinates, from the plant) for
     ``saturation_samples`` samples in a row and |λ| > ``yield_lambda``, the funnel restarts at
     the current error (``_maybe_yield``); counted in ``yield_count``. Without it a saturated
     fin meets an unbounded barrier gain. Without ``limits`` nothing is known to saturate.
@@ -206,15 +206,16 @@ class LADRCPPC(LADRC):
         self.rho = self._rho0
         self.lam = (r0 - y0) / self._rho0
 
-    def _check_inside(self, err0, rho0: float):
-        """Reject (or, if asked, widen ρ0 for) an initial error outside the funnel (|λ| < 1)."""
-        worst = float(np.max(err0))
+    def _check_inside(self, err0, rho0: float, when: str = "initial"):
+        """Reject (or, if asked, widen ρ0 for) an initial error outside the funnel (|λ| < 1).
+        Runs whose state is no longer finite (left the envelope) are not judged."""
+        worst = float(np.max(np.where(np.isfinite(err0), err0, 0.0)))
         if worst < rho0 * (1.0 - self.clamp_margin) and not (
                 self.widen_rho0 and worst >= rho0 * WIDEN_MARGIN):
             return rho0 + 0.0 * err0
         if not self.widen_rho0:
             raise FunnelError(
-                f"initial tracking error |x1c - x1| = {worst:.6g} deg is not inside the funnel "
+                f"{when} tracking error |x1c - x1| = {worst:.6g} deg is not inside the funnel "
                 f"rho0 = {rho0:g} deg (eq. 14 needs |e(0)| < rho0); raise rho0 or set widen_rho0"
             )
         return np.maximum(rho0, err0 / WIDEN_MARGIN)
@@ -286,12 +287,14 @@ class LADRCPPC(LADRC):
         if isinstance(jump, float):
             if jump > self.step_threshold:
                 self._t_funnel = t
-                self._rho0 = self._check_inside(abs(r - z1), self.rho0)
+                self._rho0 = self._check_inside(abs(r - z1), self.rho0,
+                                                f"the command step at t = {t:.6g} s: the")
             return
         mask = jump > self.step_threshold
         if np.any(mask):
             self._t_funnel = np.where(mask, t, self._t_funnel)
-            new_rho0 = self._check_inside(np.where(mask, np.abs(r - z1), 0.0), self.rho0)
+            new_rho0 = self._check_inside(np.where(mask, np.abs(r - z1), 0.0), self.rho0,
+                                          f"the command step at t = {t:.6g} s: the")
             self._rho0 = np.where(mask, new_rho0, self._rho0)
 
     def funnel(self, t):

@@ -57,21 +57,23 @@ def closed_form_trim(
     return alpha, elevator(alpha)
 
 
-def trim_problem(vehicle: Vehicle, qbar_pa: float, *, gravity_mps2: float = G0) -> str | None:
+def trim_problem(vehicle: Vehicle, qbar_pa: float, *, gravity_mps2: float = G0,
+                 elevator_limit_deg: float | None = None) -> str | None:
     """Why level flight at dynamic pressure ``qbar_pa`` cannot be trimmed, or None.
 
-    Needs a closed-form trim α in :data:`ALPHA_RANGE_DEG`, an elevator inside the travel and a
-    thrust T = D/cos α between zero and the aircraft's maximum (the throttle JSBSim trims).
+    Needs a closed-form trim α in :data:`ALPHA_RANGE_DEG`, an elevator inside the travel (the
+    aircraft's, or ``elevator_limit_deg`` when a scenario overrides it) and a thrust
+    T = D/cos α between zero and the aircraft's maximum (the throttle JSBSim trims).
     """
+    travel = vehicle.elevator_limit_deg if elevator_limit_deg is None else elevator_limit_deg
     try:
         alpha, elevator = closed_form_trim(vehicle, qbar_pa, gravity_mps2=gravity_mps2)
     except TrimError:
         lo, hi = ALPHA_RANGE_DEG
         return (f"no level trim with α in [{lo:g}, {hi:g}] deg at q̄ = {qbar_pa:.4g} Pa "
                 "(lift cannot carry the weight: fly faster or lower)")
-    if abs(elevator) >= vehicle.elevator_limit_deg:
-        return (f"the trim elevator {elevator:.3g} deg is beyond the ±"
-                f"{vehicle.elevator_limit_deg:g} deg travel")
+    if abs(elevator) >= travel:
+        return f"the trim elevator {elevator:.3g} deg is beyond the ±{travel:g} deg travel"
     drag = qbar_pa * vehicle.S_m2 * (vehicle.cd0 + vehicle.cd_alpha2 * alpha * alpha)
     thrust = drag / math.cos(math.radians(alpha))
     if not 0.0 < thrust < vehicle.max_thrust_n:

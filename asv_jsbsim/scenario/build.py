@@ -93,7 +93,7 @@ def _trim_alpha(aircraft: str, altitude_m: float, speed_mps: float, root: Path) 
     from ..plants.jsbsim.fdm import create_fdm, set_cruise_ic, trim
 
     fdm = create_fdm(name=aircraft, root=root)
-    set_cruise_ic(fdm, altitude_m, speed_mps, root=root)
+    set_cruise_ic(fdm, altitude_m, speed_mps, root=root, name=aircraft)
     return trim(fdm).alpha_deg
 
 
@@ -225,9 +225,14 @@ def build_controller(sc: Scenario, name: str, plant: Plant,
                      gains: Mapping[str, Any] | None = None) -> Controller:
     """Controller ``name`` of ``sc`` for ``plant``: b0 (eq. 4) and the fin's limits (for
     LADRC-PPC's saturation yield) come from the plant; a user's plant without
-    ``actuator_limits`` has no known limits. ``gains``: see :func:`make_controller`."""
+    ``actuator_limits`` has no known limits. ``gains``: see :func:`make_controller`. With a
+    continuous command (ramp, sine, linear piecewise) the funnel restart is off unless the
+    scenario sets it (which :func:`~asv_jsbsim.scenario.checks.check_scenario` rejects)."""
     limits_of = getattr(plant, "actuator_limits", None)
-    return make_controller(name, sc.controllers[controller_names(sc, [name])[0]],
+    cfg = sc.controllers[controller_names(sc, [name])[0]]
+    if sc.command.continuous and "restart_on_step" not in cfg.model_fields_set:
+        cfg = cfg.model_copy(update={"restart_on_step": False})  # no steps to restart at
+    return make_controller(name, cfg,
                            b0=plant.b0, h=sc.sample_period_s,
                            limits=limits_of() if limits_of else None, gains=gains)
 

@@ -4,7 +4,8 @@ several fields, the physics or the aircraft files, each reported with its path.
 * the horizon holds at least one sample and at most :data:`~.schema.MAX_SAMPLES`; JSBSim's dt
   divides the sample period and the run stays below :data:`MAX_FRAMES` JSBSim frames;
 * a forward-Euler LESO is stable (ωo·h < 2, eq. 10 discretised);
-* LADRC-PPC's funnel contains the initial error (eq. 14, |e(0)| < ρ0) unless ``widen_rho0``;
+* LADRC-PPC's funnel contains the initial error (eq. 14, |e(0)| < ρ0) and, where it restarts,
+  the largest command step, unless ``widen_rho0``; it does not restart on a continuous command;
 * events happen before the end, perturbations (values, events and Monte Carlo supports) stay
   in :data:`~.schema.PERTURBATION_RANGES` (no zero density or inertia scale);
 * the aircraft exists, and a JSBSim flight (or the reduced model about JSBSim's trim) has a
@@ -12,6 +13,8 @@ several fields, the physics or the aircraft files, each reported with its path.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from ..errors import ConfigurationError, VehicleDataError
 from ..plants.reduced import FlightCondition
@@ -58,6 +61,8 @@ def _controllers(sc: Scenario) -> list[str]:
     # the nominal flight; a Monte Carlo command_scale may push single runs outside (those runs
     # end with an error row, counted by the study)
     e0 = abs(float(sc.command.sample([0.0])[0]) - sc.sensor.bias_deg)
+    r = sc.command.sample(np.arange(min(round(sc.duration_s / h), MAX_SAMPLES) + 1) * h)
+    jump = float(np.max(np.abs(np.diff(r)), initial=0.0))  # the largest command step
     for name, c in sc.controllers.items():
         if name in RESERVED_NAMES:
             out.append(f"controllers.{name}: the name is reserved for result files; "
@@ -69,6 +74,17 @@ def _controllers(sc: Scenario) -> list[str]:
         if c.leso_order == 4 and sc.plant.loop == "jsbsim":
             out.append(f"controllers.{name}.leso_order: the loop inside JSBSim has the paper's "
                        "third-order LESO only; use plant.loop = 'python' for leso_order = 4")
+        restart = c.restart_on_step and ("restart_on_step" in c.model_fields_set
+                                          or not sc.command.continuous)
+        if c.kind == "ladrc_ppc" and restart and sc.command.continuous:
+            out.append(f"controllers.{name}.restart_on_step: the {sc.command.kind} command "
+                       "moves every sample, so the funnel would restart at every sample and "
+                       "never shrink; set restart_on_step = false (the default for it)")
+        elif c.kind == "ladrc_ppc" and restart and not c.widen_rho0 and (
+                jump >= c.rho0 * (1 - c.clamp_margin)):
+            out.append(f"controllers.{name}.rho0: the command jumps by {jump:.4g} deg, so the "
+                       f"funnel restarted there (rho0 = {c.rho0:g} deg) cannot contain the "
+                       "error; raise rho0 or set widen_rho0 = true")
         if c.kind == "ladrc_ppc" and not c.widen_rho0 and e0 >= c.rho0 * (1 - c.clamp_margin):
             out.append(f"controllers.{name}.rho0: the initial tracking error |x1c(0) − x1(0)| "
                        f"= {e0:.4g} deg is not inside the funnel rho0 = {c.rho0:g} deg (eq. 14 "
@@ -108,7 +124,7 @@ def flyable_problem(sc: Scenario, kind: str | None = None) -> str | None:
                            sc.plant.speed_mps or v.cruise_speed_mps)
     if kind != "jsbsim" and sc.plant.operating_point != "trim":
         return None
-    why = trim_problem(v, cond.qbar)
+    why = trim_problem(v, cond.qbar, elevator_limit_deg=sc.plant.elevator_limit_deg)
     return None if why is None else (
         f"cannot trim at {cond.altitude_m:g} m, {cond.speed_mps:g} m/s: {why}")
 

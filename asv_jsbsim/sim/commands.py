@@ -28,6 +28,12 @@ Duration = Annotated[float, Field(gt=0, le=MAX_TIME_S, allow_inf_nan=False)]
 class _Profile(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
+    @property
+    def continuous(self) -> bool:
+        """The command moves every sample (no steps): LADRC-PPC's funnel restart at a command
+        step does not apply to it."""
+        return False
+
     def sample(self, t: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -75,6 +81,10 @@ class Ramp(_Profile):
             raise ValueError(f"the ramp ends beyond ±{MAX_ANGLE_DEG:g} deg")
         return self
 
+    @property
+    def continuous(self) -> bool:
+        return True
+
     def sample(self, t):
         t = np.clip(np.asarray(t, float), self.start_s, self.end_s)
         return self.rate_deg_s * (t - self.start_s)
@@ -89,6 +99,10 @@ class Sine(_Profile):
         0.5, description="frequency (Hz)")
     offset_deg: Angle = Field(0.0, description="offset (deg)")
     start_s: Time = Field(0.0, description="start (s); 0 before it")
+
+    @property
+    def continuous(self) -> bool:
+        return True
 
     def sample(self, t):
         t = np.asarray(t, float)
@@ -115,6 +129,10 @@ class Piecewise(_Profile):
         if any(b <= a for a, b in zip(self.times_s, self.times_s[1:], strict=False)):
             raise ValueError("times_s must be strictly increasing")
         return self
+
+    @property
+    def continuous(self) -> bool:
+        return self.interpolation == "linear"
 
     def sample(self, t):
         t = np.asarray(t, float)

@@ -159,7 +159,7 @@ def _planet_xml() -> str:
     radius = _WGS84_A_FT * FLAT_EARTH_RADIUS_FACTOR
     gm = (G0 / FT) * radius * radius
     return (
-        "\n  <!-- injected by asv_jsbsim.fdm.create_fdm(flat_earth=True): spherical, "
+        "\n  <!-- injected by asv_jsbsim.plants.jsbsim.fdm.create_fdm(flat_earth=True): spherical, "
         "non-rotating, radius x1000, GM = g0 R^2 -->\n"
         '  <planet name="flat-like">\n'
         f'    <semimajor_axis unit="FT"> {radius!r} </semimajor_axis>\n'
@@ -232,13 +232,14 @@ def set_cruise_ic(
     *,
     reset: str = "cruise_12km",
     root: Path | None = None,
+    name: str = "asv",
 ) -> None:
     """Level-flight initial condition (paper sect. 4.2), then ``run_ic``; not yet trimmed.
 
     Defaults for altitude, speed, heading and position come from the reset file
-    ``aircraft/asv/<reset>.xml`` (``root`` as in :func:`create_fdm`).
+    ``aircraft/<name>/<reset>.xml`` (``root`` as in :func:`create_fdm`).
     """
-    point = load_reset(reset, "asv", root)
+    point = load_reset(reset, name, root)
     h = point.altitude_m if altitude_m is None else float(altitude_m)
     v = point.speed_mps if speed_mps is None else float(speed_mps)
     ic = Properties(

@@ -69,7 +69,7 @@ class JSBSimPlant:
                  ablation_after_trim: dict[str, float] | None = None,
                  root: Path | None = None,
                  integrators: tuple[int, int] | None = None) -> None:
-        self.vehicle = load_vehicle(aircraft)
+        self.vehicle = load_vehicle(aircraft, root)
         self.aircraft = aircraft
         self.condition = condition or FlightCondition(self.vehicle.cruise_altitude_m,
                                                       self.vehicle.cruise_speed_mps)
@@ -112,10 +112,17 @@ class JSBSimPlant:
         if self._fresh and self._get["time"]() == self._fresh_time:
             self._apply_after_trim()
             return self._sample(self._pos_prev - self.delta_op)
-        fdm = create_fdm(self.dt, flat_earth=self.flat_earth, root=self.root)
-        set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps, root=self.root)
+        fdm = create_fdm(self.dt, flat_earth=self.flat_earth, root=self.root,
+                         name=self.aircraft)
+        set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps, root=self.root,
+                      name=self.aircraft)
         for name, value in self.ablation.items():
             fdm[name] = float(value)
+        lim, rate = self.limits  # the scenario's fin overrides hold in the trim too
+        if lim is not None:
+            fdm["fcs/elevator-limit-deg"] = float(lim)
+        if rate is not None:
+            fdm["fcs/elevator-rate-limit-deg_sec"] = float(rate)
         if self.integrators is not None:
             fdm[ROTATIONAL_INTEGRATORS[0]], fdm[ROTATIONAL_INTEGRATORS[1]] = self.integrators
         self.trim_point = trim(fdm)

@@ -10,7 +10,9 @@ command writes them and never silently overwritten.
   command (a second command on the same folder fails at once, naming the holder; a lock left
   by a dead process is free again), remove the temporary files a killed command left there,
   refuse earlier results unless asked, and remove a folder that the failed command created
-  and left empty.
+  and left empty. Each command lists the files it wrote there in ``.asv-jsbsim-files``;
+  ``--overwrite`` first removes the files of that list (and nothing else of the folder), so no
+  result of an earlier run stays beside the new ones.
 """
 
 from __future__ import annotations
@@ -34,16 +36,63 @@ try:
 except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["LOCK_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS", "OutputLock", "atomic_path",
-           "check_folder_path",
-           "jsonable", "output_folder", "prepare_output_dir", "remove_partials", "write_json",
-           "write_text"]
+__all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS", "OutputLock",
+           "atomic_path", "check_folder_path", "jsonable", "note_written", "output_folder",
+           "prepare_output_dir", "remove_partials", "write_json", "write_text"]
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
                   "results.jsonl", "bench.json", "tuning.json")
 #: The lock file inside a locked output folder (holds the holder's pid, host and command).
 LOCK_FILE = ".asv-jsbsim.lock"
+#: The list of the files the last command wrote in an output folder (relative paths).
+MANIFEST_FILE = ".asv-jsbsim-files"
+#: The output folders open in this process (innermost last) and what was written in each.
+_ACTIVE: list[tuple[Path, set[str]]] = []
+
+
+def note_written(path: str | Path) -> None:
+    """Record ``path`` as written by the running command, if inside its output folder."""
+    if not _ACTIVE:
+        return
+    folder, names = _ACTIVE[-1]
+    try:
+        rel = Path(path).resolve().relative_to(folder)
+    except ValueError:
+        return
+    names.add(rel.as_posix())
+
+
+def _manifest(folder: Path) -> list[str]:
+    try:
+        lines = (folder / MANIFEST_FILE).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return []
+    return [ln for ln in lines if ln and not ln.startswith("/") and ".." not in ln.split("/")]
+
+
+def _remove_previous(folder: Path) -> None:
+    """``--overwrite``: delete the files the previous command listed (then empty subfolders)."""
+    for rel in _manifest(folder):
+        f = folder / rel
+        if f.is_file() and not f.is_symlink():
+            f.unlink(missing_ok=True)
+            for d in f.parents:
+                if d == folder or not d.is_relative_to(folder):
+                    break
+                try:
+                    d.rmdir()  # only when empty
+                except OSError:
+                    break
+    (folder / MANIFEST_FILE).unlink(missing_ok=True)
+
+
+def _write_manifest(folder: Path, names: set[str]) -> None:
+    keep = {n for n in _manifest(folder) if (folder / n).is_file()}  # a resumed study's files
+    names = {n for n in names | keep if (folder / n).is_file()}
+    if names:
+        with atomic_path(folder / MANIFEST_FILE) as tmp:
+            tmp.write_text("".join(f"{n}\n" for n in sorted(names)), encoding="utf-8")
 
 
 def check_folder_path(p: Path) -> None:
@@ -58,17 +107,17 @@ def check_folder_path(p: Path) -> None:
         raise UsageError(f"output folder {p}: refusing to write under /{real.parts[1]}")
 
 
-def _mkdir(p: Path) -> bool:
-    """Create ``p`` (and parents); True if this call created it."""
+def _mkdir(p: Path) -> Path | None:
+    """Create ``p`` (and parents); the outermost folder this call created, or None."""
     check_folder_path(p)
-    existed = p.is_dir()
+    top = next((d for d in reversed((p, *p.parents)) if not d.exists()), None)
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise UsageError(f"cannot create the output folder {p}: {err.strerror or err}") from None
     if not os.access(p, os.W_OK | os.X_OK):
         raise UsageError(f"the output folder {p} is not writable")
-    return not existed
+    return top
 
 
 def prepare_output_dir(path: str | Path, *, overwrite: bool = False, resume: bool = False) -> Path:
@@ -157,19 +206,37 @@ def output_folder(path: str | Path, *, overwrite: bool = False, resume: bool = F
     try:
         lock.acquire()
     except BaseException:
-        if created:
-            shutil.rmtree(p, ignore_errors=True)
+        if created is not None:
+            shutil.rmtree(created, ignore_errors=True)
         raise
     ok = False
+    names: set[str] = set()
     try:
         remove_partials(p)
         _refuse_results(p, overwrite=overwrite, resume=resume)
+        if overwrite:
+            _remove_previous(p)
+        _ACTIVE.append((p.resolve(), names))
         yield p
         ok = True
     finally:
+        if _ACTIVE and _ACTIVE[-1][1] is names:
+            _ACTIVE.pop()
+            _write_manifest(p, names)
         lock.release()
-        if not ok and created and not any(p.iterdir()):
-            p.rmdir()
+        if not ok and created is not None:
+            _remove_empty(p, created)
+
+
+def _remove_empty(p: Path, top: Path) -> None:
+    """Remove ``p`` and its parents up to ``top`` while they are empty (a failed start)."""
+    for d in (p, *p.parents):
+        try:
+            d.rmdir()
+        except OSError:
+            return
+        if d == top:
+            return
 
 
 PARTIAL_SUFFIX = ".partial"
@@ -198,6 +265,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield Path(tmp)
         os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
         os.replace(tmp, target)
+        note_written(target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -106,3 +106,16 @@ def test_python_dash_m_entry_point():
     r = subprocess.run([sys.executable, "-m", "asv_jsbsim", "--help"], capture_output=True,
                        text=True, check=False)
     assert r.returncode == 0 and "reproduce" in r.stdout
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`asv-jsbsim schema | head -1`: no error message and the shell's SIGPIPE status."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "asv_jsbsim", "schema"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader is gone before the first line
+    with proc.stderr:
+        err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and err == "", err

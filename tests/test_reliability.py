@@ -93,7 +93,13 @@ def _setup(tmp: Path) -> dict[str, Path]:
     (bad_rows / "results.jsonl").write_text(
         json.dumps({"header": {"format": "asv-jsbsim-montecarlo/1"}}) + "\n"
         + json.dumps({"run": "zero", "controller": 1, "status": "ok", "metrics": {}}) + "\n")
-    return {"tiny": tmp / "tiny.toml", "file": tmp / "a_file", "dir": tmp / "a_dir",
+    no_metrics = tmp / "no_metrics"  # a hand-edited row: ok, but its metrics are gone
+    no_metrics.mkdir()
+    (no_metrics / "results.jsonl").write_text(
+        json.dumps({"header": {"format": "asv-jsbsim-montecarlo/1"}}) + "\n"
+        + json.dumps({"run": 0, "controller": "ladrc", "status": "ok", "metrics": None}) + "\n")
+    (tmp / "old.rrd").write_bytes(b"an earlier recording")
+    return {"no_metrics": no_metrics, "rrd": tmp / "old.rrd","tiny": tmp / "tiny.toml", "file": tmp / "a_file", "dir": tmp / "a_dir",
             "done": tmp / "done", "json": tmp / "existing.json", "mc_dir": mc_dir,
             "bad_rows": bad_rows}
 
@@ -135,6 +141,8 @@ BAD_LINES: list[tuple[list[str], str]] = [
     (["montecarlo", "{tiny}", "--resume", "--overwrite"], "not allowed with"),
     (["montecarlo", "{tiny}", "--resume", "--out", "{mc_dir}"], "is a folder"),
     (["montecarlo", "{tiny}", "--resume", "--out", "{bad_rows}"], "not a Monte Carlo result"),
+    (["montecarlo", "{tiny}", "--resume", "--out", "{no_metrics}"], "must have its metrics"),
+    (["run", "{tiny}", "--rerun", "save={rrd}"], "the file exists; use --overwrite"),
     (["montecarlo", "{tiny}", "--controller", "nope"], "no controller nope"),
     (["montecarlo", "{tiny}", "--plant", "both"], "invalid choice"),
     (["validate", "--scenario", "no_such.toml"], "cannot read"),
@@ -423,3 +431,37 @@ def test_the_corpus_files_are_what_the_generator_writes():
         if "not valid TOML" not in text.splitlines()[0] and "nested" not in text \
                 and "levels deep" not in text:
             tomllib.loads(text)
+
+
+def test_overwrite_removes_the_earlier_results_and_nothing_else(tmp_path: Path, capsys):
+    """--overwrite replaces the previous command's files: a run with three controllers, then
+    one with a single controller and CSV time series leaves only the second run's files (and
+    a file of the user's in the folder stays)."""
+    (tmp_path / "s.toml").write_text(TINY)
+    out = tmp_path / "out"
+    args = ["run", str(tmp_path / "s.toml"), "--plant", "reduced", "--out", str(out),
+            "--rerun", "off"]
+    assert _cli(args, capsys)[0] == 0
+    first = {p.name for p in out.iterdir()}
+    assert "timeseries.parquet" in first and ".asv-jsbsim-files" in first
+    (out / "notes.txt").write_text("mine")
+    assert _cli([*args, "--overwrite", "--controller", "ladrc", "--timeseries", "csv"],
+                capsys)[0] == 0
+    second = {p.name for p in out.iterdir()}
+    assert "timeseries.parquet" not in second and "notes.txt" in second
+    assert {n for n in second if n.startswith("timeseries")} == {"timeseries_ladrc.csv"}
+    listed = set((out / ".asv-jsbsim-files").read_text().split())
+    assert listed == second - {"notes.txt", ".asv-jsbsim-files"}
+
+
+def test_a_failed_start_removes_every_folder_it_created(tmp_path: Path):
+    from asv_jsbsim.files import output_folder
+
+    with pytest.raises(RuntimeError), output_folder(tmp_path / "a" / "b" / "c"):
+        raise RuntimeError("the flight failed before writing anything")
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "mine").mkdir()  # a folder the user had is kept
+    with pytest.raises(RuntimeError), output_folder(tmp_path / "mine" / "x"):
+        raise RuntimeError
+    assert [p.name for p in tmp_path.iterdir()] == ["mine"] and not any(
+        (tmp_path / "mine").iterdir())

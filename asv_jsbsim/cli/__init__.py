@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -33,6 +34,9 @@ from . import (
 from .common import log, use_aircraft_root
 
 __all__ = ["build_parser", "main"]
+
+#: Exit status when stdout's reader went away (as a shell reports SIGPIPE: 128 + 13).
+EXIT_BROKEN_PIPE = 141
 
 #: Subcommand modules in the order of ``--help``; each has ``register(subparsers)``.
 COMMANDS = (run, reproduce, montecarlo, validate, compare, robustness, tune, bench, export,
@@ -84,6 +88,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nasv-jsbsim {args.command}: interrupted; finished results were kept",
               file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # `asv-jsbsim ... | head`: the reader has what it wanted
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return EXIT_BROKEN_PIPE
     except OSError as err:  # a file or folder the user named cannot be read or written
         where = f" ({err.filename})" if getattr(err, "filename", None) else ""
         print(f"asv-jsbsim {args.command}: error: {err.strerror or err}{where}",

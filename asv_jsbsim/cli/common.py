@@ -151,6 +151,10 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
         log.warning("--realtime paces a live view; with --rerun save it only slows the run")
     if parsed.kind == "save" and parsed.path is not None:
         check_file_target(parsed.path, "--rerun save")
+        if parsed.path.exists() and not (getattr(args, "overwrite", False)
+                                         or getattr(args, "resume", False)):
+            raise UsageError(f"--rerun save={parsed.path}: the file exists; use --overwrite "
+                             "to replace it")
     rate = getattr(args, "rerun_rate", None)
     extra = {} if rate is None else {"rate_hz": _rate(rate)}
     return Telemetry(parsed, recording_name=name, default_path=out / f"{name}.rrd",

@@ -139,6 +139,10 @@ class LADRC:
                 "leso": self.discretisation, "leso_order": self.leso_order}
 
 
+#: A funnel restarted at this many consecutive samples means a continuous command (refused).
+RESTARTS_IN_A_ROW = 3
+
+
 @dataclass
 class LADRCPPC(LADRC):
     """LADRC with prescribed performance, eqs. (12)–(19).
@@ -199,6 +203,7 @@ class LADRCPPC(LADRC):
         self._rho0 = self.rho0_used = self._check_inside(e0, self.rho0)
         self._t_funnel = t0 + 0.0 * e0
         self._r_prev = r0
+        self._restarts_in_a_row = 0
         self.clamp_count = np.zeros(np.shape(e0), dtype=int) if np.ndim(e0) else 0
         self.yield_count = 0 * self.clamp_count
         self._u_prev = self._u_prev2 = 0.0 * e0
@@ -224,6 +229,8 @@ class LADRCPPC(LADRC):
         z1, z2, z3 = self._estimate(y, u_applied)
         if self.restart_on_step and (type(r) is not float or r != self._r_prev):
             self._maybe_restart(t, r, z1)
+        else:
+            self._restarts_in_a_row = 0
         self._r_prev = r
         rho = ppf(t - self._t_funnel, self._rho0, self.rho_inf, self.kappa)
         lam_raw = (r - z1) / rho
@@ -284,6 +291,13 @@ class LADRCPPC(LADRC):
 
     def _maybe_restart(self, t, r, z1) -> None:
         jump = abs(r - self._r_prev)
+        moved = bool(np.any(jump > self.step_threshold))
+        self._restarts_in_a_row = self._restarts_in_a_row + 1 if moved else 0
+        if self._restarts_in_a_row >= RESTARTS_IN_A_ROW:
+            raise ConfigurationError(
+                f"the command moved at {RESTARTS_IN_A_ROW} samples in a row (t = {t:.6g} s): a "
+                "continuous command would restart the funnel at every sample, so it would never "
+                "shrink; use restart_on_step=False for it")
         if isinstance(jump, float):
             if jump > self.step_threshold:
                 self._t_funnel = t

@@ -159,10 +159,6 @@ def simulate(
         raise ConfigurationError(
             f"duration {duration_s} s is shorter than one sample period {h} s")
     t = np.arange(n) * h
-    if getattr(command, "continuous", False) and getattr(controller, "restart_on_step", False):
-        raise ConfigurationError(
-            f"{type(command).__name__} moves every sample: LADRC-PPC's funnel would restart at "
-            "every sample and never shrink; build the controller with restart_on_step=False")
     r_all = np.asarray(command.sample(t) if hasattr(command, "sample") else command, float)
     r_all = np.broadcast_to(r_all.reshape(n, -1), (n, n_runs))
     if hasattr(plant, "record_extras"):

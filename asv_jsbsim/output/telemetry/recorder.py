@@ -33,7 +33,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
-from ...files import PARTIAL_SUFFIX
+from ...files import PARTIAL_SUFFIX, note_written
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
@@ -333,6 +333,7 @@ class Telemetry:
             self._layout_in_front()
         if self._writing is not None:
             os.replace(self._writing, self.path)
+            note_written(self.path)
             self._writing = None
         self.rec = None
         if self.server is not None:

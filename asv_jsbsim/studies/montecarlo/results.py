@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import StudyError
+from ...files import note_written
 from ...provenance import provenance
 from ...scenario.load import scenario_sha256
 from ...scenario.schema import Scenario
@@ -90,6 +91,8 @@ def _row_problem(obj) -> str | None:
             v is None or (isinstance(v, int | float) and not isinstance(v, bool))
             or isinstance(v, bool) for v in m.values())):
         return "metrics must be a table of numbers or null"
+    if obj["status"] == "ok" and m is None:
+        return "a run that ended ok must have its metrics"
     return None
 
 
@@ -108,6 +111,7 @@ class ResultsLog:
 
     def __init__(self, path: Path, *, header: dict | None = None, keep_bytes: int = 0) -> None:
         self.path = path
+        note_written(path)
         if header is not None:
             self.fh = open(path, "wb")  # noqa: SIM115 - closed by close()
             self._write({"header": header})

@@ -3,9 +3,11 @@
 See :mod:`.sampling` (seeds), :mod:`.execute` (flying runs), :mod:`.results` (the results
 file) and :mod:`.summary` (statistics and report); ``docs/montecarlo.md``. Python API::
 
+    from asv_jsbsim import load_scenario
     from asv_jsbsim.studies.montecarlo import run_study, write_report
-    study = run_study(load_scenario("scenarios/case3_montecarlo.toml"), "out/mc", runs=200)
-    write_report("out/mc", study.summary, study.rows, scenario=sc, controllers=names)
+    sc = load_scenario("scenarios/case3_montecarlo.toml")
+    study = run_study(sc, "out/mc", runs=200)
+    write_report("out/mc", study.summary, study.rows, scenario=sc, controllers=list(sc.controllers))
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ from .execute import Row
 __all__ = ["STAT_KEYS", "distribution_table", "latest_rows", "summarize", "summary_markdown",
            "table3", "worst_runs", "write_report"]
 
-#: Table 3's indexes (summary.json keys per controller).
-#: Table 3's indexes, plus CT at 1e-3° (ours): on JSBSim the 1e-6° CT is never reached.
+#: Table 3's indexes (summary.json keys per controller), plus CT at 1e-3° (ours): on JSBSim
+#: the 1e-6° CT is never reached.
 STAT_KEYS = ("ct_s", "ct_1e-3_s", "av_deg", "acc_deg2_s")
 
 
@@ -54,7 +54,7 @@ def latest_rows(rows: Iterable[Row], runs: int, controllers: Sequence[str]) -> l
 
 def summarize(rows: Iterable[Row], *, runs: int, seed: int, plant: str,
               controllers: Sequence[str]) -> dict:
-    """summary.json: ``{runs, failed, seed, plant, <controller>: {ct_s, av_deg, acc_deg2_s}}``.
+    """summary.json: ``{runs, failed, errored, seed, plant, <controller>: {<STAT_KEYS>}}``.
 
     Statistics use the runs with status "ok"; CT only the converged ones (``ct_s.n``, and
     ``ct_s.not_converged``). ``failed`` counts runs in which at least one controller failed

@@ -88,3 +88,41 @@ def test_quick_bench_runs_and_writes_valid_json(tmp_path: Path, capsys):
     assert rep["machine"]["versions"]["jsbsim"]
     text = capsys.readouterr().out
     assert "Targets" in text and "issue" not in text and "loop_rate_over_bare_rate" in text
+
+
+@pytest.fixture
+def no_bench(monkeypatch):
+    """Record what would run instead of running it (an empty report)."""
+    import asv_jsbsim.cli.bench as cli_bench
+
+    calls = []
+    monkeypatch.setattr(cli_bench, "run_benchmarks",
+                        lambda cfg, only=None, progress=None: calls.append(only) or
+                        {"studies": {}})
+    monkeypatch.setattr(cli_bench, "format_report", lambda rep: "report")
+    return calls
+
+
+@pytest.mark.parametrize("target", ["afile/x.json", "/proc/x.json"])
+def test_an_unwritable_json_target_is_refused_before_running(tmp_path, monkeypatch, capsys,
+                                                             no_bench, target):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("")
+    assert main(["bench", "--quick", "--only", "reduced", "--json", target]) == 2
+    assert f"--json={target}" in capsys.readouterr().err
+    assert not no_bench
+
+
+@pytest.mark.parametrize(("loop", "only"), [("python", ["inside"]),
+                                            ("jsbsim", ["loop", "reduced"])])
+def test_only_outside_the_chosen_loop_is_refused(capsys, no_bench, loop, only):
+    argv = ["bench", "--loop", loop, *[a for s in only for a in ("--only", s)]]
+    assert main(argv) == 2
+    assert f"not a study of --loop {loop}" in capsys.readouterr().err
+    assert not no_bench
+
+
+def test_only_inside_the_chosen_loop_narrows_it(no_bench):
+    assert main(["bench", "--loop", "jsbsim", "--only", "inside"]) == 0
+    assert main(["bench", "--loop", "python"]) == 0
+    assert no_bench == [["inside"], ["loop", "reduced", "jsbsim_mc", "telemetry", "memory"]]

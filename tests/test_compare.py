@@ -11,6 +11,7 @@ import json
 import pytest
 
 from asv_jsbsim.cli import main
+from asv_jsbsim.errors import UsageError
 from asv_jsbsim.studies.compare import Threshold, compare, flatten
 
 A = {"provenance": {"created_utc": "2026-01-01T00:00:00Z", "commit": "abc"},
@@ -92,3 +93,88 @@ def test_unreadable_files_exit_2(tmp_path, capsys):
     assert main(["compare", str(tmp_path / "none.json"), str(tmp_path / "x.json")]) == 2
     err = capsys.readouterr().err
     assert "not JSON" in err and "file not found" in err
+
+
+# -- NaN and infinities, provenance timestamps, .jsonl row order, malformed input -------------
+@pytest.mark.parametrize(("a", "b", "same"), [
+    (1.0, float("nan"), False), (float("nan"), 1.0, False), (float("nan"), float("nan"), True),
+    (float("inf"), 1.0, False), (1.0, float("inf"), False), (float("inf"), float("inf"), True),
+    (float("inf"), float("-inf"), False), (10**400, 1.0, False), (10**400, 10**400, True)],
+    ids=["1-nan", "nan-1", "nan-nan", "inf-1", "1-inf", "inf-inf", "inf-minf", "huge-1",
+         "huge-huge"])
+def test_nan_and_infinity_equal_only_themselves(a, b, same):
+    c = compare({"a": a}, {"a": b})
+    assert c.ok is same
+    assert all(isinstance(ch.delta(), str) for ch in c.changes)  # no crash showing them
+
+
+def test_nan_against_a_number_exits_1(tmp_path, capsys):
+    a = tmp_path / "a.json"
+    n = tmp_path / "n.json"
+    a.write_text('{"a": 1.0}')
+    n.write_text('{"a": NaN}')
+    assert main(["compare", str(a), str(n)]) == 1
+    assert main(["compare", str(n), str(n)]) == 0
+    assert "1 field(s) changed" in capsys.readouterr().out
+
+
+def _jsonl(path, lines):
+    path.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    return str(path)
+
+
+def _header(created):
+    return {"header": {"format": "asv-jsbsim-montecarlo/1", "seed": 7, "created": created,
+                       "provenance": {"created_utc": created}}}
+
+
+def test_two_same_seed_studies_with_rows_in_another_order_are_the_same(tmp_path, capsys):
+    rows = [{"run": r, "controller": c, "status": "ok", "metrics": {"acc": r + len(c)}}
+            for c in ("ladrc", "ladrc_ppc") for r in range(3)]
+    a = _jsonl(tmp_path / "a.jsonl", [_header("2026-01-01T00:00:00+0000"), *rows])
+    b = _jsonl(tmp_path / "b.jsonl", [_header("2026-01-02T09:30:00+0000"), *rows[::-1]])
+    assert main(["compare", a, b]) == 0
+    assert "same" in capsys.readouterr().out
+    changed = [dict(r) for r in rows[::-1]]
+    changed[1] = {**changed[1], "status": "failed"}  # run 1 of ladrc_ppc
+    c = _jsonl(tmp_path / "c.jsonl", [_header("x"), *changed])
+    assert main(["compare", a, c]) == 1
+    out = capsys.readouterr().out
+    assert "[run=1, controller=ladrc_ppc].status" in out and "1 field(s) changed" in out
+
+
+def test_the_created_timestamp_of_a_bench_report_is_ignored():
+    a = {"mode": "quick", "created": "2026-01-01T00:00:00+0000", "loop_rate": 3.0}
+    assert compare(a, {**a, "created": "2026-02-01T00:00:00+0000"}).ok
+
+
+def test_deeply_nested_json_exits_2(tmp_path, capsys):
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    assert main(["compare", str(deep), str(deep)]) == 2
+    assert "nested too deeply" in capsys.readouterr().err
+    doc: dict = {}
+    node = doc
+    for _ in range(5000):
+        node["a"] = {}
+        node = node["a"]
+    node["a"] = 1
+    with pytest.raises(UsageError, match="nested too deeply"):
+        compare(doc, doc)
+
+
+def test_an_integer_of_too_many_digits_exits_2(tmp_path, capsys):
+    big = tmp_path / "big.json"
+    big.write_text('{"a": ' + "9" * 5000 + "}")
+    assert main(["compare", str(big), str(big)]) == 2
+    assert "not JSON" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text", ["fields = 3\n", 'fields = "x"\n', "fields = [1]\n"])
+def test_a_wrongly_typed_fields_entry_is_a_problem(tmp_path, capsys, text):
+    a = _write(tmp_path / "a.json", A)
+    t = tmp_path / "th.toml"
+    t.write_text(text)
+    assert main(["compare", a, a, "--thresholds", str(t)]) == 2
+    err = capsys.readouterr().err
+    assert "fields: expected a table" in err and str(t) in err

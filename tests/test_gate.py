@@ -20,7 +20,7 @@ import pytest
 import asv_jsbsim.scenario.build as build
 import asv_jsbsim.studies.validation.linearisation as linearisation
 from asv_jsbsim.cli import main
-from asv_jsbsim.errors import ToleranceError
+from asv_jsbsim.errors import AsvError, ToleranceError
 from asv_jsbsim.plants import vehicle as vehicle_mod
 from asv_jsbsim.resources import ROOT_ENV
 from asv_jsbsim.studies.validation.gate import run_gate
@@ -249,3 +249,101 @@ def test_the_documented_example_test_file_passes_under_pytest():
                        cwd=root, env=env, capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "3 passed" in r.stdout
+
+
+# -- bad input is refused before any flight ----------------------------------------------------
+@pytest.fixture
+def no_flight(monkeypatch):
+    """The gate's CLI must refuse before it flies: calling run_gate fails the test."""
+    import asv_jsbsim.cli.gate as cli_gate
+
+    calls = []
+
+    def fake(*args, **kwargs):
+        calls.append(kwargs)
+        raise AsvError("the gate ran")
+
+    monkeypatch.setattr(cli_gate, "run_gate", fake)
+    return calls
+
+
+def _baseline(quantities, **extra):
+    return {"format": "asv-jsbsim gate baseline", "version": 1, "settings": {},
+            "quantities": quantities, **extra}
+
+
+@pytest.mark.parametrize(("doc", "message"), [
+    (_baseline({"case1_nominal": "x"}), "quantities.case1_nominal: expected a table"),
+    (_baseline({"case1_nominal": {"full": [1, 2]}}), "quantities.case1_nominal.full: expected"),
+    (_baseline({"case1_nominal": {"full": {"max_dtheta_deg": "0.002"}}}),
+     "max_dtheta_deg: expected a finite number or null, got '0.002'"),
+    (_baseline({"case1_nominal": {"full": {"max_dtheta_deg": [0.002]}}}), "got [0.002]"),
+    (_baseline({"case1_nominal": {"full": {"max_dtheta_deg": True}}}), "got True"),
+    (_baseline({"case1_nominal": {"full": {"max_dtheta_deg": float("nan")}}}), "got nan"),
+    (_baseline({}, settings=["ladrc"]), "settings: expected a table"),
+    (_baseline([1, 2]), "quantities: expected a table"),
+], ids=["scope-str", "conf-list", "value-str", "value-list", "value-bool", "value-nan",
+        "settings-list", "quantities-list"])
+def test_a_malformed_baseline_is_refused_before_the_flights(tmp_path, capsys, no_flight, doc,
+                                                             message):
+    f = tmp_path / "base.json"
+    f.write_text(json.dumps(doc))
+    assert main(["validate", "--check", "--quick", "--baseline", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and str(f) in err and "Traceback" not in err
+    assert not no_flight
+
+
+def test_run_gate_refuses_a_malformed_baseline_dict_before_flying(monkeypatch):
+    import asv_jsbsim.studies.validation.gate as gate_mod
+
+    monkeypatch.setattr(gate_mod, "validate_scenario", lambda *a, **k: pytest.fail("flew"))
+    with pytest.raises(ToleranceError, match=r"quantities\.case1_nominal"):
+        run_gate(quick=True, baseline=_baseline({"case1_nominal": "x"}))
+
+
+@pytest.mark.parametrize("flag", ["--junit", "--summary", "--write-baseline"])
+@pytest.mark.parametrize("target", ["afile/x.out", "/proc/x.out", "."])
+def test_output_files_are_checked_before_the_flights(tmp_path, monkeypatch, capsys, no_flight,
+                                                      flag, target):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("")
+    assert main(["validate", "--check", "--quick", flag, target]) == 2
+    err = capsys.readouterr().err
+    assert f"{flag}={target}" in err and "Traceback" not in err
+    assert not no_flight
+
+
+def test_two_outputs_naming_one_file_or_the_baseline_are_refused(tmp_path, capsys, no_flight):
+    assert main(["validate", "--check", "--junit", str(tmp_path / "r"), "--summary",
+                 str(tmp_path / "r")]) == 2
+    assert "--junit and --summary name the same file" in capsys.readouterr().err
+    base = tmp_path / "base.json"
+    base.write_text(json.dumps(_baseline({})))
+    assert main(["validate", "--check", "--baseline", str(base), "--junit", str(base)]) == 2
+    assert "is the --baseline file" in capsys.readouterr().err
+    assert base.read_text() == json.dumps(_baseline({}))
+    assert not no_flight
+
+
+@pytest.mark.parametrize("extra", [["--integrators", "garbage"], ["--integrators", "1,4"],
+                                   ["--loop", "jsbsim"], ["--no-sweep"], ["--no-numerics"],
+                                   ["--out", "somewhere"]], ids=lambda a: a[0])
+def test_validate_flags_the_gate_ignores_are_refused(tmp_path, monkeypatch, capsys, no_flight,
+                                                     extra):
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "--check", "--quick", *extra]) == 2
+    assert f"{extra[0]} has no effect with --check" in capsys.readouterr().err
+    assert not no_flight and not (tmp_path / "somewhere").exists()
+
+
+def test_configuration_in_gate_mode_keeps_the_always_run_ones(no_flight, capsys):
+    assert main(["validate", "--check", "--quick", "--configuration", "pitch_damping"]) == 2
+    assert "the gate ran" in capsys.readouterr().err
+    assert no_flight[0]["configurations"] == ["paper_assumptions", "pitch_damping", "full"]
+
+
+def test_a_gate_of_one_extra_configuration_passes(capsys):
+    assert main(["validate", "--check", "--quick", "--configuration", "pitch_damping"]) == 0
+    out = capsys.readouterr().out
+    assert "gate passed" in out and "case1_nominal/pitch_damping" in out  # measured, unchecked

@@ -99,9 +99,9 @@ def _setup(tmp: Path) -> dict[str, Path]:
         json.dumps({"header": {"format": "asv-jsbsim-montecarlo/1"}}) + "\n"
         + json.dumps({"run": 0, "controller": "ladrc", "status": "ok", "metrics": None}) + "\n")
     (tmp / "old.rrd").write_bytes(b"an earlier recording")
-    return {"no_metrics": no_metrics, "rrd": tmp / "old.rrd","tiny": tmp / "tiny.toml", "file": tmp / "a_file", "dir": tmp / "a_dir",
-            "done": tmp / "done", "json": tmp / "existing.json", "mc_dir": mc_dir,
-            "bad_rows": bad_rows}
+    return {"no_metrics": no_metrics, "rrd": tmp / "old.rrd", "tiny": tmp / "tiny.toml",
+            "file": tmp / "a_file", "dir": tmp / "a_dir", "done": tmp / "done",
+            "json": tmp / "existing.json", "mc_dir": mc_dir, "bad_rows": bad_rows}
 
 
 #: (arguments, fragment of the message); {tiny} etc. are replaced by _setup's paths.

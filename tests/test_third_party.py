@@ -11,6 +11,7 @@ import jsbsim
 import numpy as np
 import pytest
 
+from asv_jsbsim.cli import main
 from asv_jsbsim.plants.jsbsim.stock import HOSTS, StockAircraftPlant, stock_root
 from asv_jsbsim.scenario.load import find_scenario, load_scenario
 from asv_jsbsim.studies.third_party import STOCK_CASES, fly_stock
@@ -73,3 +74,25 @@ def test_f16_b0_is_identified_through_its_cas(tmp_path):
     one_frame.run()
     first = (one_frame["accelerations/qdot-rad_sec2"] - q0) * DEG / 0.01
     assert plant.b0 < 0 and abs(plant.b0) > 1.5 * abs(first)
+
+
+@pytest.mark.parametrize("flags", [["--rate", "7"], ["--rate", "nan"], ["--rate", "0"],
+                                   ["--mach", "nan"], ["--mach", "0"], ["--mach", "-1"],
+                                   ["--altitude-ft", "inf"], ["--altitude-ft", "1e7"]])
+def test_stock_cli_refuses_bad_rates_and_flight_conditions(tmp_path, capsys, flags):
+    """--rate goes through the scenario's own checks (7 Hz: h = 0.143 s > 0.1 s); --mach and
+    --altitude-ft are range-checked: one line, exit 2, nothing written."""
+    out = tmp_path / "st"
+    assert main(["stock", "Concorde", *flags, "--rerun", "off", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert flags[0] in err and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_failed_stock_command_removes_its_copy(tmp_path, capsys):
+    """An untrimmable flight condition (exit 2) leaves no installed copy behind."""
+    out = tmp_path / "st"
+    rc = main(["stock", "Concorde", "--mach", "0.2", "--altitude-ft", "60000", "--rerun", "off",
+               "--out", str(out)])
+    assert rc == 2 and "trim" in capsys.readouterr().err
+    assert not (out / "jsbsim").exists()

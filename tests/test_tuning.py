@@ -138,3 +138,26 @@ def test_tune_cli_writes_the_study(tmp_path: Path, capsys):
     assert (out / "tune_reduced_ladrc_ppc_omega.png").stat().st_size > 10_000
     assert "recommended" in capsys.readouterr().out
     assert main(["tune", str(f), "--out", str(out), "--omega-c", "x"]) == 2
+
+
+def test_summary_of_a_point_that_never_settles_nor_tolerates_zero_delay():
+    """No settling time and no delay margin read as such, not as 'not s' and '0 ms'."""
+    from types import SimpleNamespace
+
+    from asv_jsbsim.studies.tuning.report import point_text, summary_text
+
+    bad = {"settle_1e-4_s": None, "delay_margin_s": None, "noise_u_std_deg": 0.02}
+    text = point_text(bad, 1e-3)
+    assert "not settled to 1e-4° within the horizon" in text
+    assert "not stable even at zero delay" in text and "0 ms" not in text
+    assert "noise gain 20" in text
+    good = {"settle_1e-4_s": 0.512, "delay_margin_s": 0.0123, "noise_u_std_deg": 0.002,
+            "delay_margin_bracket_s": [0.0123, None]}
+    assert point_text(good, 1e-3) == ("settled to 1e-4° at 0.512 s, delay margin ≥ 12.3 ms, "
+                                      "noise gain 2")
+    result = SimpleNamespace(scenario=load_scenario(find_scenario("case1_nominal")), rows={},
+                             settings={"noise_std_deg": 1e-3})
+    recs = {"jsbsim": {"reason": "no grid point meets every requirement", "paper_point": {
+        "ladrc_ppc": {"point": bad, "fails": ["does not settle to 1e-3°"]}}}}
+    line = summary_text(result, recs).splitlines()[1]
+    assert "not s," not in line and "within the horizon" in line and "zero delay" in line

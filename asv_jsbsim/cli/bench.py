@@ -14,7 +14,7 @@ from pathlib import Path
 from ..bench import STUDIES, config, format_report, run_benchmarks
 from ..errors import EXIT_DIVERGED, EXIT_OK, UsageError
 from ..files import write_json
-from .common import GLOBAL_FLAGS, log
+from .common import GLOBAL_FLAGS, check_file_target, log
 
 __all__ = ["LOOP_STUDIES", "cmd_bench", "register"]
 
@@ -39,15 +39,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--loop", choices=["python", "jsbsim"], default=None,
                    help="only the studies of that loop: python = the loop outside JSBSim; "
                         "jsbsim = the loop inside JSBSim beside the Python loop's loop and "
-                        "Monte Carlo figures (default: all)")
+                        "Monte Carlo figures (default: all); with --only, every --only "
+                        "study must be one of that loop's")
     p.set_defaults(func=cmd_bench)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    if args.json is not None and args.json.is_dir():
-        raise UsageError(f"--json {args.json}: is a folder; give a file path")
-    if args.json is not None and args.json.exists() and not args.overwrite:
-        raise UsageError(f"--json {args.json} exists (use --overwrite to replace it)")
+    if args.only and args.loop:
+        other = [s for s in dict.fromkeys(args.only) if s not in LOOP_STUDIES[args.loop]]
+        if other:
+            raise UsageError(f"--only {', '.join(other)}: not a study of --loop {args.loop} "
+                             f"({', '.join(LOOP_STUDIES[args.loop])}); drop --loop or --only")
+    if args.json is not None:
+        check_file_target(args.json, "--json")
+        if args.json.exists() and not args.overwrite:
+            raise UsageError(f"--json={args.json}: exists (use --overwrite to replace it)")
     t0 = time.monotonic()
 
     def progress(msg: str) -> None:

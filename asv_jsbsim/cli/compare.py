@@ -18,7 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="diff two result files field by field (exit 1 when a field changed)",
         description="Compare two JSON result files of the tool (reproduce, validate, "
         "montecarlo summary.json/results.jsonl, run metrics.json, gate baselines) field by "
-        "field. Numbers may differ by max(abs, rel·|A|); other values must be equal. "
+        "field (the lines of two .jsonl files matched by their run and controller). Numbers "
+        "may differ by max(abs, rel·|A|), NaN equals only NaN; other values must be equal. "
         f"Ignored by default: {', '.join(DEFAULT_IGNORE)}.")
     p.add_argument("a", type=Path, metavar="A.json", help="the reference result file")
     p.add_argument("b", type=Path, metavar="B.json", help="the result file compared with it")

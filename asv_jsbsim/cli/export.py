@@ -43,7 +43,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     name = names[0] if args.controller else None
     out_dir = args.out if args.out is not None else Path("out") / "export" / sc.name
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim export") as out:
-        exp = export_scenario(sc, name, out)
+        exp = export_scenario(sc, name, out, overwrite=args.overwrite)
         print(f"wrote {exp.folder}: {exp.script.relative_to(exp.folder)} (controller "
               f"{exp.controller}, {exp.samples} samples at h = {exp.h:g} s)\n"
               f"fly it:  cd {exp.folder} && {' '.join(exp.command())}")

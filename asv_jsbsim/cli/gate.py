@@ -9,9 +9,10 @@ from pathlib import Path
 
 from ..errors import EXIT_DIVERGED, EXIT_OK, UsageError
 from ..files import jsonable, write_json, write_text
+from ..studies.validation.configurations import CONFIGURATIONS, configuration
 from ..studies.validation.gate import load_baseline, run_gate
 from ..studies.validation.tolerances import load_tolerances
-from .common import log
+from .common import check_file_target, log
 
 __all__ = ["add_gate_flags", "check_jsbsim_dt", "cmd_check", "requested"]
 
@@ -23,7 +24,8 @@ def add_gate_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--check", nargs="?", const=_DEFAULT, default=None, metavar="TOLERANCES",
                    help="check the agreement against a tolerances file (default: the shipped "
                         "validation/tolerances.toml); runs only the gate: no figures, no "
-                        "telemetry, no output folder")
+                        "telemetry, no output folder (--out, --loop, --integrators, "
+                        "--no-sweep and --no-numerics are refused)")
     g.add_argument("--quick", action="store_true",
                    help="the file's quick profile (shipped: Case 1 only)")
     g.add_argument("--junit", type=Path, metavar="FILE",
@@ -54,18 +56,46 @@ def check_jsbsim_dt(dt: float | None, h: float) -> None:
                          f"period {h} s a whole number of times")
 
 
+#: Flags of ``validate`` that the gate does not use: refused with ``--check``.
+_NOT_WITH_CHECK = (("integrators", "--integrators"), ("loop", "--loop"),
+                   ("no_sweep", "--no-sweep"), ("no_numerics", "--no-numerics"),
+                   ("out", "--out"))
+
+
 def _outputs(args: argparse.Namespace) -> list[Path]:
-    outs = [f for f in (args.junit, args.summary, args.write_baseline) if f is not None]
-    for f in outs:
-        if f.is_dir():
-            raise UsageError(f"{f} is a folder; give a file name")
-        if f.exists() and not args.overwrite and f != args.baseline:
-            raise UsageError(f"{f} exists; pass --overwrite to replace it")
-    return outs
+    """The files the gate will write, checked before any flight."""
+    named = [(flag, f) for flag, f in (("--junit", args.junit), ("--summary", args.summary),
+                                       ("--write-baseline", args.write_baseline))
+             if f is not None]
+    base = args.baseline.resolve() if args.baseline is not None else None
+    for i, (flag, f) in enumerate(named):
+        check_file_target(f, flag)
+        same = [g for g, other in named[:i] if other.resolve() == f.resolve()]
+        if same:
+            raise UsageError(f"{same[0]} and {flag} name the same file {f}")
+        if f.resolve() == base:
+            if flag != "--write-baseline":  # updating the baseline in place is fine
+                raise UsageError(f"{flag}={f}: is the --baseline file; give another file")
+        elif f.exists() and not args.overwrite:
+            raise UsageError(f"{flag}={f}: exists; pass --overwrite to replace it")
+    return [f for _, f in named]
+
+
+def _configurations(names: list[str] | None) -> list[str] | None:
+    """``--configuration``: the named ones plus paper_assumptions and full (always run)."""
+    if not names:
+        return None
+    wanted = {configuration(n).name for n in names} | {"paper_assumptions", "full"}
+    return [c.name for c in CONFIGURATIONS if c.name in wanted]
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    for key, flag in _NOT_WITH_CHECK:
+        if getattr(args, key, None):
+            raise UsageError(f"{flag} has no effect with --check (the gate flies the "
+                             "tolerances file's settings); drop it")
     _outputs(args)
+    configurations = _configurations(args.configuration)
     path = None if args.check in (None, _DEFAULT) else Path(args.check)
     tol = load_tolerances(path)
     if args.baseline:
@@ -81,7 +111,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                               for s in tol.profile(args.quick).scenarios]
         check_jsbsim_dt(args.jsbsim_dt, min(sc.sample_period_s for sc in names))
     result = run_gate(tol, quick=args.quick, scenarios=scenarios,
-                      controller=args.controller, configurations=args.configuration,
+                      controller=args.controller, configurations=configurations,
                       jsbsim_dt=args.jsbsim_dt, baseline=args.baseline, progress=log.info)
     print(result.report())
     written = []

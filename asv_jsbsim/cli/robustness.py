@@ -14,7 +14,7 @@ from ..errors import EXIT_OK, UsageError
 from ..files import write_json
 from ..provenance import provenance
 from ..studies.robustness import add_arguments, sensor_study, study_table
-from .common import GLOBAL_FLAGS
+from .common import GLOBAL_FLAGS, check_file_target
 
 __all__ = ["cmd_robustness", "register"]
 
@@ -37,10 +37,10 @@ def cmd_robustness(args: argparse.Namespace) -> int:
         raise UsageError(f"--runs must be between 1 and 10000 (got {args.runs})")
     if args.duration is not None and not 0 < args.duration <= 600:
         raise UsageError(f"--duration must be in (0, 600] s (got {args.duration})")
-    if args.json is not None and args.json.is_dir():
-        raise UsageError(f"--json {args.json}: is a folder; give a file path")
-    if args.json is not None and args.json.exists() and not args.overwrite:
-        raise UsageError(f"--json {args.json} exists (use --overwrite to replace it)")
+    if args.json is not None:
+        check_file_target(args.json, "--json")
+        if args.json.exists() and not args.overwrite:
+            raise UsageError(f"--json={args.json}: exists (use --overwrite to replace it)")
     rows = sensor_study(args.scenario, runs=args.runs, plant=args.plant,
                         duration_s=args.duration)
     print(study_table(rows))

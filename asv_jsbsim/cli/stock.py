@@ -4,11 +4,14 @@ installed into a copy of it (docs/third_party_aircraft.md)."""
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
-from ..errors import EXIT_DIVERGED, EXIT_OK, UsageError
+from ..errors import EXIT_DIVERGED, EXIT_OK, ScenarioError, UsageError
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
+from ..scenario.load import parse_scenario
+from ..scenario.schema import Scenario
 from ..studies.third_party import STOCK_CASES, fly_stock
 from .common import (
     GLOBAL_FLAGS,
@@ -20,6 +23,10 @@ from .common import (
 )
 
 __all__ = ["cmd_stock", "register"]
+
+#: --mach and --altitude-ft: the flight conditions a stock aircraft may be asked to trim at.
+MACH_RANGE = (0.0, 10.0)
+ALTITUDE_FT_RANGE = (-1_000.0, 250_000.0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -63,10 +70,14 @@ def cmd_stock(args: argparse.Namespace) -> int:
     alt = args.altitude_ft if args.altitude_ft is not None else known.get("altitude_ft")
     if mach is None or alt is None:
         raise UsageError(f"give --mach and --altitude-ft for {args.aircraft!r}")
+    if not (math.isfinite(mach) and MACH_RANGE[0] < mach <= MACH_RANGE[1]):
+        raise UsageError(f"--mach {mach:g}: expected a Mach number > {MACH_RANGE[0]:g} and "
+                         f"<= {MACH_RANGE[1]:g}")
+    if not (math.isfinite(alt) and ALTITUDE_FT_RANGE[0] <= alt <= ALTITUDE_FT_RANGE[1]):
+        raise UsageError(f"--altitude-ft {alt:g}: expected {ALTITUDE_FT_RANGE[0]:g} to "
+                         f"{ALTITUDE_FT_RANGE[1]:g} ft")
     if args.rate is not None:
-        if not 1.0 <= args.rate <= 100_000.0:
-            raise UsageError(f"--rate {args.rate}: between 1 and 100000 Hz")
-        sc = sc.model_copy(update={"sample_period_s": 1.0 / args.rate})
+        sc = _at_rate(sc, args.rate)
     out_dir = args.out if args.out is not None else Path("out") / f"stock-{args.aircraft}"
     label = f"{sc.name} on {args.aircraft}"
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim stock") as out:
@@ -99,3 +110,16 @@ def cmd_stock(args: argparse.Namespace) -> int:
     print(f"\nwrote {len(written)} files to {out}: {', '.join(written)} (and the installed copy "
           "in jsbsim/)")
     return EXIT_OK if all(r.ok for r in res.results.values()) else EXIT_DIVERGED
+
+
+def _at_rate(sc: Scenario, rate: float) -> Scenario:
+    """``sc`` at ``--rate`` Hz (sample period 1/rate), validated like a scenario file."""
+    if not (math.isfinite(rate) and rate > 0):
+        raise UsageError(f"--rate {rate:g}: expected a rate in Hz > 0")
+    h = 1.0 / rate
+    try:
+        return parse_scenario({**sc.model_dump(), "sample_period_s": h},
+                              f"{sc.name} at --rate {rate:g}")
+    except ScenarioError as err:
+        raise UsageError(f"--rate {rate:g} (sample period {h:.3g} s): "
+                         + "; ".join(err.problems)) from None

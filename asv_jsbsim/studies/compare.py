@@ -2,15 +2,17 @@
 
 Any JSON the tool writes (``reproduction.json``, ``validation.json``, a Monte Carlo
 ``summary.json`` or ``results.jsonl``, a run's ``metrics.json``, a gate baseline, a golden
-record) is flattened to dotted paths (``case1.jsbsim.ladrc.ct_s``, ``runs[3].status``) and
-compared leaf by leaf: numbers within a threshold max(abs, rel·|A|) (the first matching
-per-field rule, else the default), everything else exactly. Provenance and wall-clock fields
+record) is flattened to dotted paths (``case1.jsbsim.ladrc.ct_s``, ``runs[3].status``; the
+lines of two ``.jsonl`` files by their ``[run=3, controller=ladrc]``) and compared leaf by
+leaf: numbers within a threshold max(abs, rel·|A|) (the first matching per-field rule, else
+the default; NaN equals only NaN), everything else exactly. Provenance and wall-clock fields
 are ignored by default (:data:`DEFAULT_IGNORE`).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import re
 import tomllib
 from collections.abc import Iterable, Sequence
@@ -27,7 +29,7 @@ __all__ = ["DEFAULT_IGNORE", "Change", "Comparison", "Threshold", "compare", "co
 
 #: Fields that differ between any two runs: where and when a result was made, how long it took.
 DEFAULT_IGNORE = ("provenance", "provenance.*", "*.provenance", "*.provenance.*",
-                  "*created_utc", "*wall_s", "*elapsed_s", "*cpu_load*", "*cpu_s")
+                  "*created_utc", "*created", "*wall_s", "*elapsed_s", "*cpu_load*", "*cpu_s")
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,18 @@ def _is_num(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
+def _within(va: float, vb: float, th: Threshold) -> tuple[bool, float | None]:
+    """(B equals A within ``th``, the allowed difference); NaN equals only NaN, ±inf itself."""
+    try:
+        fa, fb = float(va), float(vb)
+    except OverflowError:  # an integer too large for a float: compare exactly
+        return va == vb, None
+    if not (math.isfinite(fa) and math.isfinite(fb)):
+        return fa == fb or (math.isnan(fa) and math.isnan(fb)), None
+    lim = th.allowed(fa)
+    return abs(fb - fa) <= lim, lim
+
+
 @dataclass(frozen=True)
 class Change:
     """One field that differs: ``kind`` is changed, only in A, only in B."""
@@ -83,17 +97,24 @@ class Change:
 
     def delta(self) -> str:
         if self.kind == "changed" and _is_num(self.a) and _is_num(self.b):
-            d = self.b - self.a
-            return f"{d:+.3g}" + (f" ({d / abs(self.a):+.2%})" if self.a else "")
+            try:
+                d = float(self.b) - float(self.a)
+            except OverflowError:
+                return "differs"
+            if math.isnan(d):
+                return "differs"
+            rel = d / abs(self.a) if self.a and math.isfinite(self.a) else None
+            return f"{d:+.3g}" + ("" if rel is None else f" ({rel:+.2%})")
         return self.kind if self.kind != "changed" else "differs"
 
 
 def _show(x: Any) -> str:
-    if _is_num(x):
-        return num(x, 6)
     if x is None:
         return "null"
-    s = json.dumps(x, ensure_ascii=False) if not isinstance(x, str) else x
+    if _is_num(x):
+        s = num(x, 6)
+    else:
+        s = json.dumps(x, ensure_ascii=False) if not isinstance(x, str) else x
     return s if len(s) <= 40 else s[:37] + "..."
 
 
@@ -137,7 +158,7 @@ def compare(a: Any, b: Any, *, default: Threshold = Threshold(),
             fields: Sequence[tuple[str, Threshold]] = (), ignore: Iterable[str] = DEFAULT_IGNORE,
             added_ok: bool = False, names: tuple[str, str] = ("A", "B")) -> Comparison:
     """Compare two JSON documents; ``fields``: (pattern, threshold), the first match wins."""
-    fa, fb = flatten(a), flatten(b)
+    fa, fb = _flat(a, names[0]), _flat(b, names[1])
     ignore = tuple(ignore)
     out = Comparison(*names, added_ok=added_ok)
     for path in list(fa) + [p for p in fb if p not in fa]:
@@ -153,11 +174,33 @@ def compare(a: Any, b: Any, *, default: Threshold = Threshold(),
             va, vb = fa[path], fb[path]
             if _is_num(va) and _is_num(vb):
                 th = next((t for p, t in fields if _glob(p).match(path)), default)
-                lim = th.allowed(va)
-                if abs(vb - va) > lim:
+                same, lim = _within(va, vb, th)
+                if not same:
                     out.changes.append(Change(path, va, vb, allowed=lim))
             elif va != vb or type(va) is not type(vb):
                 out.changes.append(Change(path, va, vb))
+    return out
+
+
+def _flat(doc: Any, name: str) -> dict[str, Any]:
+    try:
+        return flatten(doc)
+    except RecursionError:
+        raise UsageError(f"{name}: nested too deeply to compare") from None
+
+
+def _keyed_rows(rows: list) -> dict[str, Any]:
+    """The lines of a ``.jsonl`` by their (run, controller), else by their position."""
+    out: dict[str, Any] = {}
+    for i, row in enumerate(rows):
+        key = f"[{i}]"
+        if (isinstance(row, dict) and isinstance(row.get("run"), int | str)
+                and isinstance(row.get("controller"), str)):
+            key = base = f"[run={row['run']}, controller={row['controller']}]"
+            n = 2
+            while key in out:  # the same pair twice: number the repeats
+                key, n = f"{base}#{n}", n + 1
+        out[key] = row
     return out
 
 
@@ -174,7 +217,9 @@ def load_result(path: str | Path) -> Any:
         if p.suffix == ".jsonl":
             return [json.loads(line) for line in text.splitlines() if line.strip()]
         return json.loads(text)
-    except json.JSONDecodeError as err:
+    except RecursionError:
+        raise UsageError(f"{p}: nested too deeply to read") from None
+    except ValueError as err:  # JSONDecodeError, or an integer of more than 4300 digits
         raise UsageError(f"{p}: not JSON ({err})") from None
 
 
@@ -208,6 +253,8 @@ def load_thresholds(path: str | Path) -> tuple[Threshold | None, list[tuple[str,
         problems.append("ignore: expected a list of patterns")
         ignore = []
     fields_doc = doc.get("fields", {})
+    if not isinstance(fields_doc, dict):
+        problems.append('fields: expected a table [fields] "pattern" = { rel = .., abs = .. }')
     rules = [(k, th(f"fields.{k}", v, default or Threshold()))
              for k, v in (fields_doc.items() if isinstance(fields_doc, dict) else [])]
     if problems:
@@ -216,5 +263,9 @@ def load_thresholds(path: str | Path) -> tuple[Threshold | None, list[tuple[str,
 
 
 def compare_files(a: str | Path, b: str | Path, **kwargs: Any) -> Comparison:
-    """:func:`compare` of two result files."""
-    return compare(load_result(a), load_result(b), names=(str(a), str(b)), **kwargs)
+    """:func:`compare` of two result files; ``.jsonl`` lines are matched by their (run,
+    controller) where they have one (the order of a parallel study's lines varies)."""
+    docs = [load_result(p) for p in (a, b)]
+    if all(Path(p).suffix == ".jsonl" for p in (a, b)):
+        docs = [_keyed_rows(d) for d in docs]
+    return compare(*docs, names=(str(a), str(b)), **kwargs)

@@ -19,15 +19,19 @@ perturbations, the controller's and the metrics' parameters, and engages the con
 from __future__ import annotations
 
 import csv
+import os
 import re
 import shutil
+import signal
 import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from ..errors import ConfigurationError, JSBSimError, UsageError
+from ..errors import ConfigurationError, JSBSimError, OutputExistsError, UsageError
 from ..files import write_json, write_text
 from ..plants.jsbsim.fdm import flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF
@@ -101,11 +105,52 @@ def _replace(text: str, tag: str, new: str) -> str:
     return out
 
 
-def export_scenario(sc: Scenario, controller: str | None, out: Path) -> Export:
+#: Characters XML 1.0 does not allow (a TOML string may hold them as escapes).
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` as XML character data: escaped, characters XML cannot hold replaced."""
+    return escape(_NOT_XML.sub(" ", text))
+
+
+def _earlier_export(sc: Scenario, out: Path) -> list[str]:
+    """The files of an earlier export of ``sc`` (or its stock-CLI run) this one would replace."""
+    names = ("export.json", "score.json", f"aircraft/{sc.plant.aircraft}",
+             f"scripts/{sc.name}.xml", f"scripts/{sc.name}_output.xml", f"{sc.name}.csv")
+    return [n for n in names if (out / n).exists()]
+
+
+def _copy_aircraft(src: Path, dest: Path, edit) -> None:
+    """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
+    ``dest`` appears only complete."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".partial", dir=dest.parent))
+    try:
+        shutil.copytree(src, tmp, dirs_exist_ok=True)
+        edit(tmp)
+        if dest.is_dir() and not dest.is_symlink():
+            shutil.rmtree(dest)
+        elif dest.exists() or dest.is_symlink():
+            dest.unlink()
+        os.replace(tmp, dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
+                    overwrite: bool = False) -> Export:
     """Write the stock-CLI version of ``sc`` flown by ``controller`` into ``out`` (a JSBSim
     root, see the module doc). The plant is built and trimmed once here for b0 and the fin's
-    limits; the CLI trims again from the same reset file."""
+    limits; the CLI trims again from the same reset file. An earlier export in ``out`` is
+    refused unless ``overwrite`` (then its aircraft copy, scripts, CSV and score are replaced).
+    """
     _check(sc)
+    found = _earlier_export(sc, out)
+    if found and not overwrite:
+        raise OutputExistsError(f"output folder {out} already holds results ({', '.join(found)})"
+                                "; pass --overwrite to replace them or choose another --out")
     name = controller or ("ladrc_ppc" if "ladrc_ppc" in sc.controllers else next(
         iter(sc.controllers)))
     controller_names(sc, [name])
@@ -122,21 +167,25 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path) -> Export:
         settings[CMD_SCALE] = 1.0
 
     src = aircraft_dir(sc.plant.aircraft, jsbsim_root())
-    ac = out / "aircraft" / sc.plant.aircraft
-    shutil.copytree(src, ac)
-    if system is not None:
-        write_text(ac / "Systems" / f"{SCENARIO_SYSTEM}.xml", system)
-        include_systems(ac / f"{sc.plant.aircraft}.xml", [SCENARIO_SYSTEM],
-                        before=rf'<system file="{CONTROLLER_SYSTEM}"\s*/>')
-    if sc.plant.flat_earth:
-        main = ac / f"{sc.plant.aircraft}.xml"
-        text = main.read_text(encoding="utf-8")
-        i = text.index(">", text.index("<fdm_config")) + 1
-        write_text(main, text[:i] + flat_planet_xml() + text[i:])
     cond = flight_condition(sc)
     ic = f"ic_{sc.name}"
-    write_text(ac / f"{ic}.xml", _reset_file(ic, cond.altitude_m, cond.speed_mps,
-                                             src / "cruise_12km.xml"))
+
+    def edit(ac: Path) -> None:
+        if system is not None:
+            write_text(ac / "Systems" / f"{SCENARIO_SYSTEM}.xml", system)
+            include_systems(ac / f"{sc.plant.aircraft}.xml", [SCENARIO_SYSTEM],
+                            before=rf'<system file="{CONTROLLER_SYSTEM}"\s*/>')
+        if sc.plant.flat_earth:
+            main = ac / f"{sc.plant.aircraft}.xml"
+            text = main.read_text(encoding="utf-8")
+            i = text.index(">", text.index("<fdm_config")) + 1
+            write_text(main, text[:i] + flat_planet_xml() + text[i:])
+        write_text(ac / f"{ic}.xml", _reset_file(ic, cond.altitude_m, cond.speed_mps,
+                                                 src / "cruise_12km.xml"))
+
+    for stale in ("score.json", f"{sc.name}.csv"):  # results of the export replaced here
+        (out / stale).unlink(missing_ok=True)
+    _copy_aircraft(src, out / "aircraft" / sc.plant.aircraft, edit)
 
     sets = []
     if sc.plant.speed_hold:
@@ -154,27 +203,28 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path) -> Export:
     n = round(sc.duration_s / h)
     end = (1 + (n - 1) * plant.frames) * dt
     scripts = out / "scripts"
-    scripts.mkdir(parents=True)
+    scripts.mkdir(parents=True, exist_ok=True)
     csv_name = f"{sc.name}.csv"
     props = "\n".join(f'    <property caption="{c}"> {p} </property>'
                       for c, p in CSV_COLUMNS.items())
     write_text(scripts / f"{sc.name}_output.xml",
                '<?xml version="1.0"?>\n<!-- every frame: the samples, the command, the state '
                'and the metric sums -->\n'
-               f'<output name="{csv_name}" type="CSV" rate="{1.0 / dt!r}">\n{props}\n'
+               f'<output name={quoteattr(csv_name)} type="CSV" rate="{1.0 / dt!r}">\n{props}\n'
                '</output>\n')
     lines = "\n".join(f'      <set name="{k}" value="{v!r}"/>' for k, v in sets)
     rate_msg = f"needs dt = {dt!r} s: run the CLI with simulation-rate {1.0 / dt:.12g}"
     script = scripts / f"{sc.name}.xml"
     write_text(script, f'''<?xml version="1.0"?>
-<!-- Generated by asv-jsbsim export: scenario {sc.name!r}, controller {name!r}, loop inside
-     JSBSim (Systems/ladrc_ppc.xml). Run the stock jsbsim CLI in the folder above this one with
-     the options root . and script scripts/{sc.name}.xml (see export.json); it writes
-     {csv_name}. The rate is set here (dt); the CLI's default would be 120 Hz. -->
-<runscript name="{sc.name} {name}">
-  <description>{sc.description or sc.name}</description>
-  <use aircraft="{sc.plant.aircraft}" initialize="{ic}"/>
-  <output file="{sc.name}_output.xml"/>
+<!-- Generated by asv-jsbsim export: the scenario of the runscript name below, controller
+     {name}, loop inside JSBSim (Systems/ladrc_ppc.xml). Run the stock jsbsim CLI in the folder
+     above this one with the options root . and script scripts/ and this file's name (the
+     command is in export.json); it writes the CSV named in the output file. The rate is set
+     here (dt); the CLI's default would be 120 Hz. -->
+<runscript name={quoteattr(f"{sc.name} {name}")}>
+  <description>{_xml_text(sc.description or sc.name)}</description>
+  <use aircraft={quoteattr(sc.plant.aircraft)} initialize={quoteattr(ic)}/>
+  <output file={quoteattr(f"{sc.name}_output.xml")}/>
   <run start="0.0" end="{end!r}" dt="{dt!r}">
     <event name="wrong rate">
       <description>not the scenario's rate (the CLI's default is 120 Hz): stop</description>
@@ -210,16 +260,65 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path) -> Export:
     return info
 
 
+def _executable(jsbsim: str | None) -> str:
+    """The absolute path of the stock CLI: ``jsbsim`` (a path, relative to the current folder,
+    or a name on PATH), by default the one on PATH, else the one beside this Python."""
+    if jsbsim is None:
+        found = shutil.which(str(Path(_python_dir()) / "jsbsim")) or shutil.which("jsbsim")
+        if found is None:
+            raise UsageError("the stock JSBSim executable was not found (give --jsbsim PATH)")
+        return os.path.abspath(found)
+    if not jsbsim.strip():
+        raise UsageError("--jsbsim: empty path")
+    p = Path(jsbsim).expanduser()
+    if os.sep in jsbsim or (os.altsep and os.altsep in jsbsim) or p.exists():
+        if not p.is_file() or not os.access(p, os.X_OK):
+            raise UsageError(f"--jsbsim {jsbsim}: not an executable file")
+        return str(p.resolve())
+    found = shutil.which(jsbsim)
+    if found is None:
+        raise UsageError(f"--jsbsim {jsbsim}: no such executable on PATH")
+    return os.path.abspath(found)
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """Kill ``proc`` and everything it started (its own session), and reap it."""
+    try:
+        if hasattr(os, "killpg"):
+            os.killpg(proc.pid, signal.SIGKILL)
+        else:  # pragma: no cover - Windows
+            proc.kill()
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.communicate()
+
+
 def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600.0) -> Path:
-    """Run the stock ``jsbsim`` executable on the export (in its folder); the CSV's path."""
-    exe = jsbsim or shutil.which("jsbsim") or str(Path(_python_dir()) / "jsbsim")
-    if not Path(exe).exists() and shutil.which(exe) is None:
-        raise UsageError(f"the stock JSBSim executable was not found ({exe})")
-    res = subprocess.run([*exp.command(exe), "--nohighlight"], cwd=exp.folder,
-                         capture_output=True, text=True, timeout=timeout_s)
-    if res.returncode != 0:
-        raise JSBSimError(f"jsbsim exited with {res.returncode}: {res.stderr[-500:]}")
+    """Run the stock ``jsbsim`` executable (see :func:`_executable`) on the export, in its
+    folder, for at most ``timeout_s``; the CSV's path."""
+    exe = _executable(jsbsim)
     path = exp.folder / exp.csv_name
+    path.unlink(missing_ok=True)  # never score the CSV of an earlier run
+    try:
+        proc = subprocess.Popen([*exp.command(exe), "--nohighlight"], cwd=exp.folder,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, errors="replace",
+                                start_new_session=True)
+    except OSError as err:
+        raise UsageError(f"cannot run the stock JSBSim executable {exe}: "
+                         f"{err.strerror or err}") from None
+    try:
+        _, stderr = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        _kill(proc)
+        raise JSBSimError(f"{exe} did not finish within the timeout of {timeout_s:g} s "
+                          "(stopped)") from None
+    except BaseException:
+        _kill(proc)
+        raise
+    if proc.returncode != 0:
+        tail = " | ".join([ln.strip() for ln in stderr.splitlines() if ln.strip()][-3:])
+        raise JSBSimError(f"jsbsim exited with {proc.returncode}: {tail[-500:]}")
     if not path.is_file():
         raise JSBSimError(f"jsbsim wrote no {exp.csv_name} in {exp.folder}")
     return path

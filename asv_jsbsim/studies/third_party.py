@@ -29,7 +29,8 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
     """Install the system into a copy of ``aircraft`` under ``root`` (a JSBSim root of its
     own) and fly ``sc``'s controllers on it. The scenario's plant section (the ASV's flight
     condition, perturbations, events) does not apply to another aircraft: perturbations and
-    events are refused; the flight condition is ``mach`` / ``altitude_ft``."""
+    events are refused; the flight condition is ``mach`` / ``altitude_ft``. If a flight
+    fails, the installed copy is removed again."""
     if sc.perturbations or sc.events:
         raise ConfigurationError(f"scenario {sc.name!r}: perturbations and events act on the "
                                  "ASV's hooks; a stock aircraft has none")
@@ -37,7 +38,11 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
                                h=sc.sample_period_s, dt=jsbsim_dt_s, host=host, source=source)
     options = PlantOptions(kind="jsbsim", loop=loop, plant=plant)
     out = {}
-    for name in controller_names(sc, controllers):
-        obs = observers(name) if observers else ()
-        out[name] = build_flight(sc, name, options).run(record=record, observers=obs)
+    try:
+        for name in controller_names(sc, controllers):
+            obs = observers(name) if observers else ()
+            out[name] = build_flight(sc, name, options).run(record=record, observers=obs)
+    except BaseException:
+        plant.discard()
+        raise
     return ScenarioResult(sc, f"{aircraft} (JSBSim)", out)

@@ -10,6 +10,7 @@ the controller "does not need the knowledge of the flight dynamic model".
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -104,7 +105,8 @@ def identify_b0(fdm: jsbsim.FGFDMExec, host: HostAircraft) -> float:
 
 class StockAircraftPlant:
     """A copy of ``source/aircraft/<aircraft>`` with the ladrc-ppc and ladrc-metrics systems,
-    under ``dest`` (the host's files are not touched), trimmed at Mach / altitude; one run."""
+    under ``dest`` (the host's files are not touched), trimmed at Mach / altitude; one run.
+    If it cannot be built, the copy is removed again (:meth:`discard`)."""
 
     n_runs = 1
 
@@ -125,11 +127,35 @@ class StockAircraftPlant:
         #: the host property the LESO is fed with (read by the loop inside JSBSim)
         self.applied_property = self.host.interface.applied
         self._systems: dict[str, str] = {}
-        self._install()
-        probe = self._fresh_fdm()
-        self.b0 = identify_b0(probe, self.host)
+        copy = self.dest / "aircraft" / aircraft
+        #: the outermost folder of the copy's path that the installation creates
+        self._created = next((d for d in (self.dest, copy.parent, copy) if not d.exists()),
+                             None)
+        try:
+            self._install()
+            probe = self._fresh_fdm()
+            self.b0 = identify_b0(probe, self.host)
+            self.fdm = None
+            self.reset()
+        except BaseException:
+            self.discard()
+            raise
+
+    def discard(self) -> None:
+        """Remove the installed copy, and the empty folders above it that it created."""
         self.fdm = None
-        self.reset()
+        copy = self.dest / "aircraft" / self.aircraft
+        shutil.rmtree(copy, ignore_errors=True)
+        top = self._created
+        if top is None or top == copy:
+            return
+        for d in (copy.parent, self.dest):
+            try:
+                d.rmdir()  # only when empty
+            except OSError:
+                return
+            if d == top:
+                return
 
     # -- building ---------------------------------------------------------------------------
     def _install(self) -> None:

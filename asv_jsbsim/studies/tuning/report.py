@@ -2,7 +2,7 @@
 simulated delay margins against the linearisation, ``tuning.json`` and ``tuning.md``.
 
 Recommendation (per plant; every threshold is recorded in ``tuning.json``): among the points
-that tolerate no delay at all, settle to 1e-3°, keep the funnel (max |e1|/ρ < 1), tolerate an
+that are stable at zero delay, settle to 1e-3°, keep the funnel (max |e1|/ρ < 1), tolerate an
 input delay of at least :data:`MIN_DELAY_MARGIN_S`, pass sensor noise to the elevator with a
 gain ≤ :data:`MAX_NOISE_GAIN` (u std / σ over the last second) and spend no more than
 :data:`MAX_ACC_RATIO` × the ACC of the scenario's LADRC, the one that settles to 1e-4° first
@@ -20,7 +20,7 @@ from ...output.tables import grid, num
 from ...provenance import provenance
 
 __all__ = ["MAX_ACC_RATIO", "MAX_NOISE_GAIN", "MIN_DELAY_MARGIN_S", "agreement", "label",
-           "recommend", "summary_text", "write_report"]
+           "point_text", "recommend", "summary_text", "write_report"]
 
 MIN_DELAY_MARGIN_S = 5e-3
 MAX_NOISE_GAIN = 20.0
@@ -156,6 +156,21 @@ def _cell(r: dict, key: str, digits) -> str:
     return num(v, digits)
 
 
+def point_text(r: dict, sigma: float) -> str:
+    """A grid point's settling time to 1e-4°, delay margin and noise gain, in words."""
+    s4, margin = r.get("settle_1e-4_s"), r.get("delay_margin_s")
+    settled = ("not settled to 1e-4° within the horizon" if s4 is None else
+               f"settled to 1e-4° at {num(s4, 3)} s")
+    if margin is None:
+        delay = "no delay margin (not stable even at zero delay)"
+    else:
+        unbounded = (r.get("delay_margin_bracket_s") or [0, 1])[1] is None
+        delay = f"delay margin {'≥ ' if unbounded else ''}{num(margin * 1e3, 3)} ms"
+    noise = r.get("noise_u_std_deg")
+    gain = "—" if noise is None or not sigma else f"{noise / sigma:.3g}"
+    return f"{settled}, {delay}, noise gain {gain}"
+
+
 def summary_text(result, recs: dict, *, markdown: bool = False) -> str:
     """The recommendations, the paper's point and the linearisation check."""
     out = []
@@ -164,11 +179,8 @@ def summary_text(result, recs: dict, *, markdown: bool = False) -> str:
         for name, p in rec["paper_point"].items():
             r = p["point"]
             fails = "; ".join(p["fails"]) or "meets every requirement"
-            out.append(f"  paper's point, {label(result.scenario, name)}: settled 1e-4° "
-                       f"{num(r.get('settle_1e-4_s'), 3, none='not')} s, delay margin "
-                       f"{num((r.get('delay_margin_s') or 0) * 1e3, 3)} ms, noise gain "
-                       f"{r['noise_u_std_deg'] / result.settings['noise_std_deg']:.3g} "
-                       f"({fails})")
+            out.append(f"  paper's point, {label(result.scenario, name)}: "
+                       f"{point_text(r, result.settings['noise_std_deg'])} ({fails})")
         if plant == "reduced":
             for name, rs in result.rows[plant].items():
                 a = agreement(rs)

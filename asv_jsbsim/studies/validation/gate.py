@@ -10,6 +10,7 @@ every quantity that moved by more than the drift rule, inside its tolerance or n
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -199,6 +200,51 @@ class GateResult:
                 "checks": [c.to_dict() for c in self.checks], "comparisons": self.comparisons}
 
 
+def _number_or_null(v: object) -> bool:
+    if v is None:
+        return True
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
+def _short(v: object) -> str:
+    r = repr(v)
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
+def _baseline_problems(doc: object) -> list[str]:
+    """What makes ``doc`` unusable as a baseline (empty if nothing)."""
+    if not (isinstance(doc, dict) and doc.get("format") == BASELINE_FORMAT):
+        return ["not a baseline of asv-jsbsim validate --check (write one with "
+                "--write-baseline)"]
+    problems = []
+    if not isinstance(doc.get("settings", {}), dict):
+        problems.append("settings: expected a table")
+    quantities = doc.get("quantities")
+    if not isinstance(quantities, dict):
+        return [*problems, "quantities: expected a table {scenario: {configuration: "
+                           "{quantity: number}}}"]
+    for scope, confs in quantities.items():
+        if not isinstance(confs, dict):
+            problems.append(f"quantities.{scope}: expected a table of configurations, got "
+                            f"{_short(confs)}")
+            continue
+        for conf, values in confs.items():
+            if not isinstance(values, dict):
+                problems.append(f"quantities.{scope}.{conf}: expected a table of quantities, "
+                                f"got {_short(values)}")
+                continue
+            problems += [f"quantities.{scope}.{conf}.{q}: expected a finite number or null, "
+                         f"got {_short(v)}" for q, v in values.items() if not _number_or_null(v)]
+    if len(problems) > 10:
+        problems[10:] = [f"... and {len(problems) - 10} more"]
+    return problems
+
+
 def load_baseline(path: str | Path) -> dict:
     """A baseline written by ``--write-baseline`` (:class:`ToleranceError` if it is not one)."""
     p = Path(path)
@@ -206,12 +252,13 @@ def load_baseline(path: str | Path) -> dict:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ToleranceError(str(p), ["baseline file not found"]) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+    except RecursionError:
+        raise ToleranceError(str(p), ["nested too deeply to be a baseline"]) from None
+    except (OSError, UnicodeDecodeError, ValueError) as err:
         raise ToleranceError(str(p), [f"cannot read it as JSON: {err}"]) from None
-    if not (isinstance(doc, dict) and doc.get("format") == BASELINE_FORMAT
-            and isinstance(doc.get("quantities"), dict)):
-        raise ToleranceError(str(p), ["not a baseline of asv-jsbsim validate --check "
-                                      "(write one with --write-baseline)"])
+    problems = _baseline_problems(doc)
+    if problems:
+        raise ToleranceError(str(p), problems)
     return doc
 
 
@@ -253,6 +300,8 @@ def run_gate(tolerances: Tolerances | str | Path | None = None, *, quick: bool =
     source = "baseline"
     if isinstance(baseline, str | Path):
         source, baseline = str(baseline), load_baseline(baseline)
+    elif baseline is not None and _baseline_problems(baseline):
+        raise ToleranceError(source, _baseline_problems(baseline))
     tol = tolerances if isinstance(tolerances, Tolerances) else load_tolerances(tolerances)
     prof = tol.profile(quick)
     scs = [_scenario(s) for s in (scenarios or prof.scenarios)]

@@ -51,9 +51,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise UsageError(f"--only {', '.join(other)}: not a study of --loop {args.loop} "
                              f"({', '.join(LOOP_STUDIES[args.loop])}); drop --loop or --only")
     if args.json is not None:
-        check_file_target(args.json, "--json")
-        if args.json.exists() and not args.overwrite:
-            raise UsageError(f"--json={args.json}: exists (use --overwrite to replace it)")
+        check_file_target(args.json, "--json", overwrite=args.overwrite)
     t0 = time.monotonic()
 
     def progress(msg: str) -> None:

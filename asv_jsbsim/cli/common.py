@@ -150,19 +150,17 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
     if realtime and parsed.kind == "save":
         log.warning("--realtime paces a live view; with --rerun save it only slows the run")
     if parsed.kind == "save" and parsed.path is not None:
-        check_file_target(parsed.path, "--rerun save")
-        if parsed.path.exists() and not (getattr(args, "overwrite", False)
-                                         or getattr(args, "resume", False)):
-            raise UsageError(f"--rerun save={parsed.path}: the file exists; use --overwrite "
-                             "to replace it")
+        check_file_target(parsed.path, "--rerun save", overwrite=getattr(
+            args, "overwrite", False) or getattr(args, "resume", False))
     rate = getattr(args, "rerun_rate", None)
     extra = {} if rate is None else {"rate_hz": _rate(rate)}
     return Telemetry(parsed, recording_name=name, default_path=out / f"{name}.rrd",
                      realtime=realtime, layout=layout, **extra)
 
 
-def check_file_target(path: Path, what: str) -> None:
-    """A file the user named for writing: its folder must be creatable and writable."""
+def check_file_target(path: Path, what: str, *, overwrite: bool | None = None) -> None:
+    """A file the user named for writing: its folder must be creatable and writable; with
+    ``overwrite`` given, an existing file is refused unless it is true."""
     from ..files import check_folder_path
 
     if path.is_dir():
@@ -176,6 +174,10 @@ def check_file_target(path: Path, what: str) -> None:
     except OSError as err:
         raise UsageError(f"{what}={path}: cannot create {path.parent} "
                          f"({err.strerror or err})") from None
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{what}={path}: the folder {path.parent} is not writable")
+    if overwrite is not None and path.exists() and not overwrite:
+        raise UsageError(f"{what}={path}: the file exists; use --overwrite to replace it")
 
 
 def progress_printer(stream=None) -> Callable[[str, int, int], None]:

@@ -76,8 +76,8 @@ def _outputs(args: argparse.Namespace) -> list[Path]:
         if f.resolve() == base:
             if flag != "--write-baseline":  # updating the baseline in place is fine
                 raise UsageError(f"{flag}={f}: is the --baseline file; give another file")
-        elif f.exists() and not args.overwrite:
-            raise UsageError(f"{flag}={f}: exists; pass --overwrite to replace it")
+        else:
+            check_file_target(f, flag, overwrite=args.overwrite)
     return [f for _, f in named]
 
 

@@ -38,9 +38,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     if args.duration is not None and not 0 < args.duration <= 600:
         raise UsageError(f"--duration must be in (0, 600] s (got {args.duration})")
     if args.json is not None:
-        check_file_target(args.json, "--json")
-        if args.json.exists() and not args.overwrite:
-            raise UsageError(f"--json={args.json}: exists (use --overwrite to replace it)")
+        check_file_target(args.json, "--json", overwrite=args.overwrite)
     rows = sensor_study(args.scenario, runs=args.runs, plant=args.plant,
                         duration_s=args.duration)
     print(study_table(rows))

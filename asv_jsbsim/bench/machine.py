@@ -7,11 +7,11 @@ import os
 import platform
 import resource
 import sys
+import time
 from pathlib import Path
 
-__all__ = ["cpu_load", "machine_busy_s", "machine_info", "own_cpu_s", "peak_rss_mb"]
-
-
+__all__ = ["cpu_load", "host_speed", "machine_busy_s", "machine_info", "own_cpu_s",
+           "peak_rss_mb"]
 
 def machine_info() -> dict:
     """Platform, CPU, load, versions and the git commit of the checkout (if any)."""
@@ -33,7 +33,36 @@ def machine_info() -> dict:
         "platform": platform.platform(), "cpu": cpu, "cpu_count": os.cpu_count(),
         "cpus_usable": usable, "loadavg": [round(x, 2) for x in os.getloadavg()],
         "memory_total_mb": _mem_total_mb(), "versions": ver, "commit": commit,
+        "host_speed": host_speed(),
     }
+
+
+def host_speed(repeats: int = 5) -> dict:
+    """Fixed work timed on this host (best of ``repeats``): 1e6 iterations of a pure-Python
+    loop and 200 NumPy exp over 1e4 floats, in ms. On a shared VM these move by several times
+    between hours; compare benches by their ratios, and their absolute times only with these."""
+    import numpy as np
+
+    def py() -> None:
+        s = 0
+        for i in range(1_000_000):
+            s += i
+
+    x = np.linspace(0.0, 1.0, 10_000)
+
+    def npy() -> None:
+        for _ in range(200):
+            np.exp(x)
+
+    def best(f) -> float:
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            f()
+            times.append(time.perf_counter() - t)
+        return round(min(times) * 1e3, 2)
+
+    return {"python_loop_1e6_ms": best(py), "numpy_exp_2e6_ms": best(npy)}
 
 
 def machine_busy_s() -> float | None:

@@ -29,6 +29,10 @@ def format_report(rep: dict) -> str:
         f"machine: {m['platform']}; {m['cpu']}; {m['cpu_count']} CPUs "
         f"({m['cpus_usable']} usable); {_f(m['memory_total_mb'], '.0f')} MB RAM; "
         f"load average at start {' '.join(str(x) for x in m['loadavg'])}",
+        *([f"host speed (fixed work, best of 5): a 1e6-iteration Python loop "
+           f"{m['host_speed']['python_loop_1e6_ms']:.1f} ms, 2e6 NumPy exp "
+           f"{m['host_speed']['numpy_exp_2e6_ms']:.1f} ms (compare absolute times only with "
+           "these)"] if m.get("host_speed") else []),
         f"versions: python {v['python']}, jsbsim {v['jsbsim']}, numpy {v['numpy']}, "
         f"rerun-sdk {v['rerun_sdk']}, asv-jsbsim {v['asv_jsbsim']}",
         "timings: wall clock, best of the repeats; ratios > 1 mean faster than the reference",

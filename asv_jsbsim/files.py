@@ -153,17 +153,26 @@ class OutputLock:
         self._fh = None
 
     def acquire(self) -> None:
-        fh = open(self.path, "a+")  # noqa: SIM115 - kept open while locked
-        if fcntl is not None:
+        for _ in range(100):  # a holder that just finished unlinks the file: lock the new one
+            fh = open(self.path, "a+")  # noqa: SIM115 - kept open while locked
+            if fcntl is not None:
+                try:
+                    fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    fh.seek(0)
+                    holder = fh.read().strip() or "another process"
+                    fh.close()
+                    raise OutputLockedError(
+                        f"output folder {self.folder} is in use by {holder}; wait for it to "
+                        "finish or choose another --out") from None
             try:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                fh.seek(0)
-                holder = fh.read().strip() or "another process"
-                fh.close()
-                raise OutputLockedError(
-                    f"output folder {self.folder} is in use by {holder}; wait for it to "
-                    "finish or choose another --out") from None
+                if os.stat(self.path).st_ino == os.fstat(fh.fileno()).st_ino:
+                    break
+            except FileNotFoundError:
+                pass
+            fh.close()
+        else:  # pragma: no cover - a pathological race
+            raise OutputLockedError(f"output folder {self.folder}: could not lock {self.path}")
         fh.seek(0)
         fh.truncate()
         fh.write(f"pid {os.getpid()} on {socket.gethostname()} since "

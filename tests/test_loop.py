@@ -254,3 +254,16 @@ def test_a_diverged_batch_run_keeps_finite_metrics_of_its_samples_inside(stub_ve
                                                                    rel=1e-12)
     assert m1.acc_deg2_s == pytest.approx(np.sum(res.channels["u_cmd"][:k_stop, 1] ** 2)
                                           * plant.h, rel=1e-12)
+
+
+def test_a_controller_sampled_at_another_rate_than_the_plant_is_refused(case1_condition):
+    """The LESO is discretised for its own h (eq. 10): a plant stepping another h would give
+    silently wrong estimates."""
+    from asv_jsbsim import LADRC, ReducedPitchModel, simulate
+    from asv_jsbsim.errors import ConfigurationError
+    from asv_jsbsim.plants.vehicle import load_vehicle
+    from asv_jsbsim.sim.commands import Step
+
+    plant = ReducedPitchModel(load_vehicle(), case1_condition, h=1e-3)
+    with pytest.raises(ConfigurationError, match="same h"):
+        simulate(plant, LADRC(plant.b0, h=2e-3), Step(), 0.1)

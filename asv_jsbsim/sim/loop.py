@@ -12,6 +12,7 @@ per sample) and :func:`_batch` for arrays of runs. The loop knows the controller
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -158,6 +159,9 @@ def simulate(
     if n < 1:
         raise ConfigurationError(
             f"duration {duration_s} s is shorter than one sample period {h} s")
+    if not math.isclose(controller.h, h, rel_tol=1e-9):
+        raise ConfigurationError(f"the controller samples every {controller.h} s but the plant "
+                                 f"steps {h} s: build them with the same h")
     t = np.arange(n) * h
     r_all = np.asarray(command.sample(t) if hasattr(command, "sample") else command, float)
     r_all = np.broadcast_to(r_all.reshape(n, -1), (n, n_runs))

@@ -13,6 +13,7 @@ from pathlib import Path
 __all__ = ["cpu_load", "host_speed", "machine_busy_s", "machine_info", "own_cpu_s",
            "peak_rss_mb"]
 
+
 def machine_info() -> dict:
     """Platform, CPU, load, versions and the git commit of the checkout (if any)."""
     cpu = platform.processor() or platform.machine()

@@ -75,6 +75,11 @@ value = 1.0
      "the command jumps by 2 deg"),
     # a restart at every sample of a moving command would keep the funnel at rho0
     ("name = 'x'\n[plant]\nkind = 'jsbsim'\nelevator_limit_deg = 0.5", "beyond the ±0.5 deg"),
+    # an envelope the trimmed flight is already outside: every run would stop at t = 0
+    ("name = 'x'\n[plant]\nkind = 'jsbsim'\n[envelope]\nmax_abs_alpha_deg = 1.0",
+     "starts outside the envelope: α = 1.286 deg"),
+    ("name = 'x'\n[plant]\nkind = 'jsbsim'\n[envelope]\nmach_range = [0.5, 3.0]",
+     "Mach 3.389 outside (0.5, 3)"),
     ("name = 'x'\n[command]\nkind = 'sine'\n[controllers.p]\nkind = 'ladrc_ppc'\n"
      "restart_on_step = true", "restart_on_step: the sine command moves every sample"),
 ])

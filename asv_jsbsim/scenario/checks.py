@@ -9,7 +9,8 @@ several fields, the physics or the aircraft files, each reported with its path.
 * events happen before the end, perturbations (values, events and Monte Carlo supports) stay
   in :data:`~.schema.PERTURBATION_RANGES` (no zero density or inertia scale);
 * the aircraft exists, and a JSBSim flight (or the reduced model about JSBSim's trim) has a
-  trimmable level flight condition (:func:`~asv_jsbsim.plants.trim.trim_problem`).
+  trimmable level flight condition (:func:`~asv_jsbsim.plants.trim.trim_problem`) that starts
+  inside the scenario's ``[envelope]``.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigurationError, VehicleDataError
+from ..plants.atmosphere import isa
 from ..plants.reduced import FlightCondition
-from ..plants.trim import trim_problem
+from ..plants.trim import closed_form_trim, trim_problem
 from ..plants.vehicle import load_vehicle
 from .schema import MAX_SAMPLES, PERTURBATION_RANGES, Scenario
 
@@ -125,8 +127,30 @@ def flyable_problem(sc: Scenario, kind: str | None = None) -> str | None:
     if kind != "jsbsim" and sc.plant.operating_point != "trim":
         return None
     why = trim_problem(v, cond.qbar, elevator_limit_deg=sc.plant.elevator_limit_deg)
-    return None if why is None else (
-        f"cannot trim at {cond.altitude_m:g} m, {cond.speed_mps:g} m/s: {why}")
+    if why is not None:
+        return f"cannot trim at {cond.altitude_m:g} m, {cond.speed_mps:g} m/s: {why}"
+    return _start_outside_envelope(sc, kind, v, cond)
+
+
+def _start_outside_envelope(sc: Scenario, kind: str, v, cond: FlightCondition) -> str | None:
+    """Why the trimmed flight starts outside ``[envelope]`` (every run would stop at t = 0)."""
+    env = sc.envelope
+    alpha, _ = closed_form_trim(v, cond.qbar)
+    found = []
+    if abs(alpha) >= env.max_abs_alpha_deg:
+        found.append(f"α = {alpha:.4g} deg outside ±{env.max_abs_alpha_deg:g} "
+                     "(envelope.max_abs_alpha_deg)")
+    if kind == "jsbsim":
+        lo, hi = env.altitude_range_m
+        if not lo < cond.altitude_m < hi:
+            found.append(f"altitude {cond.altitude_m:g} m outside ({lo:g}, {hi:g}) "
+                         "(envelope.altitude_range_m)")
+        mach = cond.speed_mps / isa(cond.altitude_m)[3]
+        lo, hi = env.mach_range
+        if not lo < mach < hi:
+            found.append(f"Mach {mach:.4g} outside ({lo:g}, {hi:g}) (envelope.mach_range)")
+    return ("the trimmed flight starts outside the envelope: " + "; ".join(found)
+            if found else None)
 
 
 def scenario_problems(sc: Scenario) -> list[str]:

@@ -38,7 +38,7 @@ except ImportError:  # pragma: no cover - Windows
 
 __all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS", "OutputLock",
            "atomic_path", "check_folder_path", "jsonable", "note_written", "output_folder",
-           "prepare_output_dir", "remove_partials", "write_json", "write_text"]
+           "remove_partials", "write_json", "write_text"]
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
@@ -118,16 +118,6 @@ def _mkdir(p: Path) -> Path | None:
     if not os.access(p, os.W_OK | os.X_OK):
         raise UsageError(f"the output folder {p} is not writable")
     return top
-
-
-def prepare_output_dir(path: str | Path, *, overwrite: bool = False, resume: bool = False) -> Path:
-    """Create ``path``; refuse a folder with earlier results unless ``overwrite``/``resume``.
-
-    Unlocked; commands use :func:`output_folder`, which also locks it."""
-    p = Path(path)
-    _mkdir(p)
-    _refuse_results(p, overwrite=overwrite, resume=resume)
-    return p
 
 
 def _refuse_results(p: Path, *, overwrite: bool, resume: bool) -> None:

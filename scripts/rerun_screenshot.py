@@ -46,18 +46,13 @@ def free_port() -> int:
 
 
 def rerun_binary() -> str:
-    try:
-        import rerun_cli
+    """The tool's own lookup of the viewer binary (the rerun-sdk wheel's, else PATH)."""
+    from asv_jsbsim.output.telemetry.server import rerun_binary as find
 
-        exe = Path(rerun_cli.__file__).parent / "rerun"
-        if exe.exists():
-            return str(exe)
-    except ImportError:
-        pass
-    found = shutil.which("rerun")
-    if not found:
-        sys.exit("rerun_screenshot: the `rerun` binary was not found (install rerun-sdk)")
-    return found
+    try:
+        return find()
+    except RuntimeError as err:
+        sys.exit(f"rerun_screenshot: {err}")
 
 
 def wait_listening(port: int, proc: subprocess.Popen, timeout_s: float = 20.0) -> None:

@@ -69,15 +69,13 @@ def _outputs(args: argparse.Namespace) -> list[Path]:
              if f is not None]
     base = args.baseline.resolve() if args.baseline is not None else None
     for i, (flag, f) in enumerate(named):
-        check_file_target(f, flag)
+        is_base = f.resolve() == base  # --write-baseline may update the baseline in place
+        check_file_target(f, flag, overwrite=None if is_base else args.overwrite)
         same = [g for g, other in named[:i] if other.resolve() == f.resolve()]
         if same:
             raise UsageError(f"{same[0]} and {flag} name the same file {f}")
-        if f.resolve() == base:
-            if flag != "--write-baseline":  # updating the baseline in place is fine
-                raise UsageError(f"{flag}={f}: is the --baseline file; give another file")
-        else:
-            check_file_target(f, flag, overwrite=args.overwrite)
+        if is_base and flag != "--write-baseline":
+            raise UsageError(f"{flag}={f}: is the --baseline file; give another file")
     return [f for _, f in named]
 
 

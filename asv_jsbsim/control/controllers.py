@@ -291,21 +291,22 @@ class LADRCPPC(LADRC):
 
     def _maybe_restart(self, t, r, z1) -> None:
         jump = abs(r - self._r_prev)
-        moved = bool(np.any(jump > self.step_threshold))
+        scalar = isinstance(jump, float)
+        mask = jump > self.step_threshold
+        moved = bool(mask) if scalar else bool(np.any(mask))
         self._restarts_in_a_row = self._restarts_in_a_row + 1 if moved else 0
         if self._restarts_in_a_row >= RESTARTS_IN_A_ROW:
             raise ConfigurationError(
                 f"the command moved at {RESTARTS_IN_A_ROW} samples in a row (t = {t:.6g} s): a "
                 "continuous command would restart the funnel at every sample, so it would never "
                 "shrink; use restart_on_step=False for it")
-        if isinstance(jump, float):
-            if jump > self.step_threshold:
+        if scalar:
+            if moved:
                 self._t_funnel = t
                 self._rho0 = self._check_inside(abs(r - z1), self.rho0,
                                                 f"the command step at t = {t:.6g} s: the")
             return
-        mask = jump > self.step_threshold
-        if np.any(mask):
+        if moved:
             self._t_funnel = np.where(mask, t, self._t_funnel)
             new_rho0 = self._check_inside(np.where(mask, np.abs(r - z1), 0.0), self.rho0,
                                           f"the command step at t = {t:.6g} s: the")

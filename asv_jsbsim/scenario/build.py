@@ -31,7 +31,7 @@ from ..plants.vehicle import load_vehicle
 from ..resources import jsbsim_root
 from ..sim.envelope import Envelope
 from ..sim.loop import Event, Observer, RunResult, simulate
-from .checks import flyable_problem
+from .checks import flyable_problem, restarts_on_step
 from .load import find_scenario, load_scenario
 from .schema import ControllerConfig, Scenario
 
@@ -230,7 +230,7 @@ def build_controller(sc: Scenario, name: str, plant: Plant,
     scenario sets it (which :func:`~asv_jsbsim.scenario.checks.check_scenario` rejects)."""
     limits_of = getattr(plant, "actuator_limits", None)
     cfg = sc.controllers[controller_names(sc, [name])[0]]
-    if sc.command.continuous and "restart_on_step" not in cfg.model_fields_set:
+    if cfg.restart_on_step and not restarts_on_step(sc, cfg):
         cfg = cfg.model_copy(update={"restart_on_step": False})  # no steps to restart at
     return make_controller(name, cfg,
                            b0=plant.b0, h=sc.sample_period_s,

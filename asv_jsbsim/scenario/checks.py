@@ -22,9 +22,9 @@ from ..plants.atmosphere import isa
 from ..plants.reduced import FlightCondition
 from ..plants.trim import closed_form_trim, trim_problem
 from ..plants.vehicle import load_vehicle
-from .schema import MAX_SAMPLES, PERTURBATION_RANGES, Scenario
+from .schema import MAX_SAMPLES, PERTURBATION_RANGES, ControllerConfig, Scenario
 
-__all__ = ["MAX_FRAMES", "flyable_problem", "scenario_problems"]
+__all__ = ["MAX_FRAMES", "flyable_problem", "restarts_on_step", "scenario_problems"]
 
 #: JSBSim frames of one run (duration / dt) beyond which a run would take minutes.
 MAX_FRAMES = 20_000_000
@@ -58,13 +58,28 @@ def _timing(sc: Scenario) -> list[str]:
     return out
 
 
+def restarts_on_step(sc: Scenario, c: ControllerConfig) -> bool:
+    """Whether LADRC-PPC ``c`` restarts its funnel at command steps: as set, except that a
+    continuous command (no steps) turns the default off."""
+    return c.restart_on_step and ("restart_on_step" in c.model_fields_set
+                                  or not sc.command.continuous)
+
+
+def _largest_step(sc: Scenario) -> float:
+    """The largest change of the command between two samples (deg)."""
+    h = sc.sample_period_s
+    r = sc.command.sample(np.arange(min(round(sc.duration_s / h), MAX_SAMPLES) + 1) * h)
+    return float(np.max(np.abs(np.diff(r)), initial=0.0))
+
+
 def _controllers(sc: Scenario) -> list[str]:
     h, out = sc.sample_period_s, []
     # the nominal flight; a Monte Carlo command_scale may push single runs outside (those runs
     # end with an error row, counted by the study)
     e0 = abs(float(sc.command.sample([0.0])[0]) - sc.sensor.bias_deg)
-    r = sc.command.sample(np.arange(min(round(sc.duration_s / h), MAX_SAMPLES) + 1) * h)
-    jump = float(np.max(np.abs(np.diff(r)), initial=0.0))  # the largest command step
+    jump = _largest_step(sc) if any(  # sampled only when a restarting funnel needs it
+        c.kind == "ladrc_ppc" and not c.widen_rho0 and restarts_on_step(sc, c)
+        for c in sc.controllers.values()) else 0.0
     for name, c in sc.controllers.items():
         if name in RESERVED_NAMES:
             out.append(f"controllers.{name}: the name is reserved for result files; "
@@ -76,8 +91,7 @@ def _controllers(sc: Scenario) -> list[str]:
         if c.leso_order == 4 and sc.plant.loop == "jsbsim":
             out.append(f"controllers.{name}.leso_order: the loop inside JSBSim has the paper's "
                        "third-order LESO only; use plant.loop = 'python' for leso_order = 4")
-        restart = c.restart_on_step and ("restart_on_step" in c.model_fields_set
-                                          or not sc.command.continuous)
+        restart = restarts_on_step(sc, c)
         if c.kind == "ladrc_ppc" and restart and sc.command.continuous:
             out.append(f"controllers.{name}.restart_on_step: the {sc.command.kind} command "
                        "moves every sample, so the funnel would restart at every sample and "

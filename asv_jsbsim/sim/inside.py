@@ -21,7 +21,7 @@ from ..errors import ConfigurationError, FunnelError
 from ..plants.base import PlantWrapper, Sample
 from ..units import DEG
 from .envelope import DEFAULT_ENVELOPE, Envelope
-from .loop import BASE_CHANNELS, OK, Event, Observer, RunResult, RunStatus
+from .loop import BASE_CHANNELS, OK, Event, Observer, RunResult, RunStatus, store_rows
 from .metrics import (
     CT_HOLD_SAMPLES,
     CT_LOOSE_TOLERANCE_DEG,
@@ -212,13 +212,7 @@ class _Recorder:
 
     def _flush(self, rows, names, k1) -> None:
         res = self.result
-        k0 = res.n_done
-        if rows:
-            block = np.array(rows, dtype=float)
-            for j, name in enumerate(names):
-                res.channels[name][k0:k1, 0] = block[:, j]
-            rows.clear()
-        res.n_done = k1
+        k0 = store_rows(res, rows, names, k1)
         if self.observers and k1 > k0:
             for o in self.observers:
                 o.on_chunk(res, k0, k1)

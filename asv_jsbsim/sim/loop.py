@@ -262,8 +262,9 @@ def _single_run(spec: _Loop, s: Sample) -> tuple[list[RunStatus], ScalarMetricAc
     return [status], acc
 
 
-def _flush(result: RunResult, rows: list, names: list[str], k1: int, observers, chunk) -> None:
-    """Write buffered rows (samples result.n_done … k1−1) into the channels; notify observers."""
+def store_rows(result: RunResult, rows: list, names: list[str], k1: int) -> int:
+    """Write buffered single-run rows (samples result.n_done … k1−1) into the channels and
+    empty ``rows``; returns the first sample written."""
     k0 = result.n_done
     if rows:
         block = np.array(rows, dtype=float)
@@ -271,6 +272,12 @@ def _flush(result: RunResult, rows: list, names: list[str], k1: int, observers, 
             result.channels[name][k0:k1, 0] = block[:, j]
         rows.clear()
     result.n_done = k1
+    return k0
+
+
+def _flush(result: RunResult, rows: list, names: list[str], k1: int, observers, chunk) -> None:
+    """Write buffered rows into the channels (:func:`store_rows`); notify observers."""
+    store_rows(result, rows, names, k1)
     if observers and k1 % chunk == 0:
         for o in observers:
             o.on_chunk(result, k1 - chunk, k1)

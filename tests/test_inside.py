@@ -63,6 +63,8 @@ CASES = {
     "ppc-euler-printed": ({"kind": "ladrc_ppc", "leso": "euler", "kp_rule": "printed",
                            "widen_rho0": True}, 1),
     "ppc-zoh-printed-h2ms": ({"kind": "ladrc_ppc", "kp_rule": "printed", "widen_rho0": True}, 2),
+    "ppc-zoh-printed-sat2": ({"kind": "ladrc_ppc", "kp_rule": "printed", "widen_rho0": True,
+                              "saturation_samples": 2}, 1),
 }
 
 
@@ -90,7 +92,9 @@ def test_xml_controller_equals_the_python_controller_replayed(case):
             counts["clamp_samples"], counts["yield_samples"])
         assert res.channel("rho")[-1] == pytest.approx(tel["rho"], rel=1e-9)
         if cfg.get("kp_rule") == "printed":  # the exercise covers clamps and yields
-            assert counts["clamp_samples"] > 0 and counts["yield_samples"] > 0
+            assert counts["clamp_samples"] > 0
+            # (no two saturating commands in a row here: the counted run is checked idle)
+            assert (counts["yield_samples"] > 0) == (cfg.get("saturation_samples", 1) == 1)
     # the doublet's three command steps (0 -> 1 -> -1 -> 0) restart LADRC-PPC's funnel
     assert np.count_nonzero(np.diff(r)) == 3
 

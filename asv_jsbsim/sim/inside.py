@@ -249,19 +249,23 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
         done = round(status.t_s / h) + 1
     name = {"sum-abs": P.m_sum_abs, "sum-sq": P.m_sum_sq, "sum-u2": P.m_sum_u2,
             "ct": P.m_ct, "ct-loose": P.m_ct_loose, "last-loose": P.m_last_out_loose,
-            "last-tight": P.m_last_out,
+            "last-tight": P.m_last_out, "in-tight": P.m_in_tight, "in-loose": P.m_in_loose,
             "max": P.m_max_ratio, "viol": P.m_violations, "clamps": P.clamps,
             "yields": P.yields}
     if pre:
         name = {k: pre + x.rsplit("/", 1)[1] for k, x in name.items()}
     val = {k: v(x) for k, x in name.items()}
+    latest = done - 1 - (1 if pre else 0)  # the last sample added: outside now, the last outside
+
+    def last_out(key: str, inside: str) -> int:
+        return _index(val[key], t0, h) if val[inside] > 0.5 else latest
     acc = ScalarMetricAccumulator.from_totals(
         h, funnel=controller.has_funnel, n=done, skipped=1 if pre else 0,
         sum_abs=val["sum-abs"], sum_sq=val["sum-sq"], sum_u2=val["sum-u2"],
         ct_at=_index(val["ct"], t0, h) if val["ct"] >= 0 else -1,
         ct_loose_at=_index(val["ct-loose"], t0, h) if val["ct-loose"] >= 0 else -1,
-        last_out_loose=_index(val["last-loose"], t0, h), max_ratio=val["max"],
-        violations=round(val["viol"]), last_out_tight=_index(val["last-tight"], t0, h))
+        last_out_loose=last_out("last-loose", "in-loose"), max_ratio=val["max"],
+        violations=round(val["viol"]), last_out_tight=last_out("last-tight", "in-tight"))
     counts = {"clamp_samples": round(val["clamps"]),
               "yield_samples": round(val["yields"])} if controller.has_funnel else {}
     result.metrics = acc.result(**counts)

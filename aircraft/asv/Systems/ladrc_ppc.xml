@@ -55,14 +55,23 @@
   (LESO), ladrc/rho-deg, ladrc/lambda (before the clamp), ladrc/clamp-count,
   ladrc/yield-count, ladrc/funnel-outside-count (starts or restarts outside rho0 without
   widen-rho0; the funnel is then widened), ladrc/theta-op-deg, ladrc/u-op, ladrc/t0-sec
-  (engage time: the controller's t = simulation/sim-time-sec - t0), ladrc/sample (1 in the
-  frames the controller samples).
+  (engage time: the controller's t = simulation/sim-time-sec - t0), ladrc/sample (nonzero,
+  the frame number + 1, in the frames the controller samples; 0 otherwise).
 
   Arithmetic. Every expression repeats the Python one in the same order (JSBSim's sum,
   difference and product run left to right). pow and the LESO's exp are the C library's in
-  both, so LADRC agrees with the Python controller to the bit; the funnel's exp is NumPy's in
-  Python, and atanh is 0.5 ln((1 + l)/(1 - l)) here (JSBSim has no atanh; the logarithm's
-  absolute error near 1 is ~1e-16), so LADRC-PPC agrees to ~1e-14 deg (tests/test_inside.py).
+  both, so LADRC with the ZOH observer agrees with the Python controller to the bit; the Euler
+  observer shares the ZOH update with its own gains (h b1, h b2, h b3: a rounding apart); the
+  funnel's exp is NumPy's in Python, and atanh is 0.5 ln((1 + l)/(1 - l)) here (JSBSim has no
+  atanh; the logarithm's absolute error near 1 is ~1e-16), so LADRC-PPC agrees to ~1e-14 deg
+  (tests/test_inside.py).
+
+  Cost. Per sample: the clock (2 components, also the engage edge), the LESO (8), the funnel
+  (3: rho, lambda, the edge test) and the law (2). The saturation run, the yield test and the
+  lambda clamp run only in samples where |lambda| exceeds min(yield-lambda, 1 - clamp-margin)
+  ("near the edge"; with saturation-samples > 1 at every sample, since the run must be
+  counted), the restart only when the command moved. Disengaged, it costs the clock's first
+  test.
 -->
 <system name="ladrc-ppc">
   <!-- declared without a value (0) so that a system loaded before this one may create them -->
@@ -121,6 +130,7 @@
   <property value="0"> ladrc/lambda-clamped </property>
   <property value="0"> ladrc/sat-run </property>
   <property value="0"> ladrc/yielding </property>
+  <property value="0"> ladrc/edge </property>
   <property value="0"> ladrc/u </property>
   <property value="0"> ladrc/u-prev </property>
   <property value="0"> ladrc/clamp-count </property>
@@ -132,7 +142,7 @@
   <channel name="ladrc-decimate" execute="ladrc/decimated">
     <fcs_function name="ladrc/applied-sum">
       <function>
-        <ifthen> <p> ladrc/sample </p>  <!-- the last frame sampled: a new period -->
+        <ifthen> <nq> <p> ladrc/sample </p> <v> 0 </v> </nq>  <!-- the last frame sampled: a new period -->
           <p> fcs/elevator-pos-deg </p>
           <sum> <p> ladrc/applied-sum </p> <p> fcs/elevator-pos-deg </p> </sum>
         </ifthen>
@@ -146,31 +156,35 @@
     </fcs_function>
   </channel>
 
-  <!-- sample clock (the only component that runs while disengaged): 1 in the frames the
-       controller samples, i.e. the engage frame and every frames-per-sample frames after it -->
+  <!-- sample clock and engage edge (the only components that run while disengaged, and then
+       only their first test). starting: engaged now but not in the previous frame, which set
+       next-frame to this one. sample: nonzero (the frame number + 1) in the frames the
+       controller samples, i.e. the engage frame and every frames-per-sample frames after it,
+       0 otherwise; one frame per sample, it is also the next-frame of the following frame -->
   <channel name="ladrc-clock">
-    <fcs_function name="ladrc/sample">
+    <fcs_function name="ladrc/starting">
       <function>
-        <and>
-          <gt> <p> ladrc/engage </p> <v> 0.5 </v> </gt>
-          <or>
-            <p> ladrc/k/single </p>  <!-- one frame per sample (set when engaged) -->
-            <nq> <p> ladrc/next-frame </p> <p> simulation/frame </p> </nq>  <!-- engage frame -->
-            <eq> <mod> <difference> <p> simulation/frame </p> <p> ladrc/frame0 </p> </difference>
-                       <p> ladrc/frames-per-sample </p> </mod> <v> 0 </v> </eq>
-          </or>
-        </and>
+        <and> <gt> <p> ladrc/engage </p> <v> 0.5 </v> </gt>
+              <nq> <p> ladrc/next-frame </p> <p> simulation/frame </p> </nq> </and>
       </function>
     </fcs_function>
-  </channel>
-
-  <!-- engage edge: engaged now but not in the previous frame (which set next-frame to this) -->
-  <channel name="ladrc-gate" execute="ladrc/engage">
-    <fcs_function name="ladrc/starting">
-      <function> <nq> <p> ladrc/next-frame </p> <p> simulation/frame </p> </nq> </function>
-    </fcs_function>
-    <fcs_function name="ladrc/next-frame">
-      <function> <sum> <p> simulation/frame </p> <v> 1 </v> </sum> </function>
+    <fcs_function name="ladrc/sample">
+      <function>
+        <ifthen> <gt> <p> ladrc/engage </p> <v> 0.5 </v> </gt>
+          <ifthen>
+            <or>
+              <p> ladrc/k/single </p>  <!-- one frame per sample (set when engaged) -->
+              <p> ladrc/starting </p>
+              <eq> <mod> <difference> <p> simulation/frame </p> <p> ladrc/frame0 </p> </difference>
+                         <p> ladrc/frames-per-sample </p> </mod> <v> 0 </v> </eq>
+            </or>
+            <sum> <p> simulation/frame </p> <v> 1 </v> </sum>
+            <v> 0 </v>
+          </ifthen>
+          <v> 0 </v>
+        </ifthen>
+      </function>
+      <output> ladrc/next-frame </output>
     </fcs_function>
   </channel>
 
@@ -259,6 +273,25 @@
     <fcs_function name="ladrc/k/b3">
       <function> <pow> <p> ladrc/omega-o-rad_sec </p> <v> 3 </v> </pow> </function>
     </fcs_function>
+    <!-- one LESO update for both (leso.py LESO.update): p1 = z1 + h z2 + H2 (z3 + b0 ua),
+         z1 = p1 + L1 e, z2 = z2 + h (z3 + b0 ua) + L2 e, z3 = z3 + L3 e, with e = y - p1 and
+         (H2, L1, L2, L3) = (h h / 2, l1, l2, l3) for ZOH, e = y[k-1] - z1 and
+         (0, h b1, h b2, h b3) for Euler -->
+    <fcs_function name="ladrc/k/H2">
+      <function> <ifthen> <p> ladrc/k/euler </p> <v> 0 </v> <p> ladrc/k/hh2 </p> </ifthen> </function>
+    </fcs_function>
+    <fcs_function name="ladrc/k/L1">
+      <function> <ifthen> <p> ladrc/k/euler </p> <product> <p> ladrc/k/h </p> <p> ladrc/k/b1 </p> </product>
+                   <p> ladrc/k/l1 </p> </ifthen> </function>
+    </fcs_function>
+    <fcs_function name="ladrc/k/L2">
+      <function> <ifthen> <p> ladrc/k/euler </p> <product> <p> ladrc/k/h </p> <p> ladrc/k/b2 </p> </product>
+                   <p> ladrc/k/l2 </p> </ifthen> </function>
+    </fcs_function>
+    <fcs_function name="ladrc/k/L3">
+      <function> <ifthen> <p> ladrc/k/euler </p> <product> <p> ladrc/k/h </p> <p> ladrc/k/b3 </p> </product>
+                   <p> ladrc/k/l3 </p> </ifthen> </function>
+    </fcs_function>
     <fcs_function name="ladrc/k/kp">  <!-- omega_c^2 or rho_inf omega_c^2 -->
       <function>
         <ifthen> <gt> <p> ladrc/kp-printed </p> <v> 0.5 </v> </gt>
@@ -278,6 +311,20 @@
     </fcs_function>
     <fcs_function name="ladrc/k/lambda-max">  <!-- 1 - clamp margin -->
       <function> <difference> <v> 1 </v> <p> ladrc/clamp-margin </p> </difference> </function>
+    </fcs_function>
+    <fcs_function name="ladrc/k/sat-multi">
+      <function> <and> <p> ladrc/k/yield </p> <gt> <p> ladrc/saturation-samples </p> <v> 1.5 </v> </gt> </and> </function>
+    </fcs_function>
+    <!-- the funnel edge: |lambda| beyond this may be clamped or yield (LADRC-PPC only); with
+         saturation-samples > 1 the saturation run is counted at every sample -->
+    <fcs_function name="ladrc/k/edge">
+      <function>
+        <ifthen> <p> ladrc/k/ppc </p>
+          <ifthen> <p> ladrc/k/sat-multi </p> <v> -1 </v>  <!-- every sample -->
+            <min> <p> ladrc/yield-lambda </p> <p> ladrc/k/lambda-max </p> </min> </ifthen>
+          <v> 1e30 </v>
+        </ifthen>
+      </function>
     </fcs_function>
     <fcs_function name="ladrc/k/u-min">  <!-- fin limits in u (relative to u_op) -->
       <function> <difference> <p> ladrc/u-min </p> <p> ladrc/u-op </p> </difference> </function>
@@ -317,10 +364,21 @@
       <output> ladrc/u </output>
       <output> ladrc/u-prev </output> <output> ladrc/sat-run </output>
       <output> ladrc/clamp-count </output> <output> ladrc/yield-count </output>
-      <output> ladrc/k/avg </output>
+      <output> ladrc/k/avg </output> <output> ladrc/edge </output>
     </fcs_function>
     <fcs_function name="ladrc/cmd-prev-deg">
       <function> <p> ladrc/cmd-deg </p> </function>
+    </fcs_function>
+  </channel>
+
+  <!-- h > 1 frame: the engage edge needs next-frame in every engaged frame -->
+  <channel name="ladrc-decimate-gate" execute="ladrc/decimated">
+    <fcs_function name="ladrc/next-frame">
+      <function>
+        <ifthen> <gt> <p> ladrc/engage </p> <v> 0.5 </v> </gt>
+          <sum> <p> simulation/frame </p> <v> 1 </v> </sum> <v> -10 </v>
+        </ifthen>
+      </function>
     </fcs_function>
   </channel>
 
@@ -334,15 +392,15 @@
         </product>
       </function>
     </fcs_function>
-    <fcs_function name="ladrc/p1-deg">  <!-- ZOH predict: z1 + h z2 + 0.5 h h (z3 + b0 ua) -->
+    <fcs_function name="ladrc/p1-deg">  <!-- ZOH predict: z1 + h z2 + 0.5 h h (z3 + b0 ua); Euler z1 + h z2 -->
       <function>
         <sum> <p> ladrc/z1-deg </p>
               <product> <p> ladrc/k/h </p> <p> ladrc/z2-deg_sec </p> </product>
-              <product> <p> ladrc/k/hh2 </p> <sum> <p> ladrc/z3-deg_sec2 </p> <p> ladrc/bu </p> </sum> </product>
+              <product> <p> ladrc/k/H2 </p> <sum> <p> ladrc/z3-deg_sec2 </p> <p> ladrc/bu </p> </sum> </product>
         </sum>
       </function>
     </fcs_function>
-    <fcs_function name="ladrc/err-deg">  <!-- Euler y[k-1] - z1 (ladrc/y-deg not yet updated); ZOH y - p1 -->
+    <fcs_function name="ladrc/err-deg">  <!-- ZOH y - p1; Euler y[k-1] - z1 (ladrc/y-deg not yet updated) -->
       <function>
         <ifthen> <p> ladrc/k/euler </p>
           <difference> <p> ladrc/y-deg </p> <p> ladrc/z1-deg </p> </difference>
@@ -350,41 +408,18 @@
         </ifthen>
       </function>
     </fcs_function>
-    <fcs_function name="ladrc/z1-deg">  <!-- Euler z1 + h (z2 + b1 e); ZOH p1 + l1 e -->
+    <fcs_function name="ladrc/z1-deg">
+      <function> <sum> <p> ladrc/p1-deg </p> <product> <p> ladrc/k/L1 </p> <p> ladrc/err-deg </p> </product> </sum> </function>
+    </fcs_function>
+    <fcs_function name="ladrc/z2-deg_sec">
       <function>
-        <ifthen> <p> ladrc/k/euler </p>
-          <sum> <p> ladrc/z1-deg </p>
-            <product> <p> ladrc/k/h </p>
-              <sum> <p> ladrc/z2-deg_sec </p> <product> <p> ladrc/k/b1 </p> <p> ladrc/err-deg </p> </product> </sum>
-            </product>
-          </sum>
-          <sum> <p> ladrc/p1-deg </p> <product> <p> ladrc/k/l1 </p> <p> ladrc/err-deg </p> </product> </sum>
-        </ifthen>
+        <sum> <p> ladrc/z2-deg_sec </p>
+              <product> <p> ladrc/k/h </p> <sum> <p> ladrc/z3-deg_sec2 </p> <p> ladrc/bu </p> </sum> </product>
+              <product> <p> ladrc/k/L2 </p> <p> ladrc/err-deg </p> </product> </sum>
       </function>
     </fcs_function>
-    <fcs_function name="ladrc/z2-deg_sec">  <!-- Euler z2 + h (z3 + b2 e + b0 ua); ZOH z2 + h (z3 + b0 ua) + l2 e -->
-      <function>
-        <ifthen> <p> ladrc/k/euler </p>
-          <sum> <p> ladrc/z2-deg_sec </p>
-            <product> <p> ladrc/k/h </p>
-              <sum> <p> ladrc/z3-deg_sec2 </p> <product> <p> ladrc/k/b2 </p> <p> ladrc/err-deg </p> </product>
-                    <p> ladrc/bu </p> </sum>
-            </product>
-          </sum>
-          <sum> <p> ladrc/z2-deg_sec </p>
-                <product> <p> ladrc/k/h </p> <sum> <p> ladrc/z3-deg_sec2 </p> <p> ladrc/bu </p> </sum> </product>
-                <product> <p> ladrc/k/l2 </p> <p> ladrc/err-deg </p> </product> </sum>
-        </ifthen>
-      </function>
-    </fcs_function>
-    <fcs_function name="ladrc/z3-deg_sec2">  <!-- Euler z3 + h (b3 e); ZOH z3 + l3 e -->
-      <function>
-        <ifthen> <p> ladrc/k/euler </p>
-          <sum> <p> ladrc/z3-deg_sec2 </p>
-                <product> <p> ladrc/k/h </p> <product> <p> ladrc/k/b3 </p> <p> ladrc/err-deg </p> </product> </product> </sum>
-          <sum> <p> ladrc/z3-deg_sec2 </p> <product> <p> ladrc/k/l3 </p> <p> ladrc/err-deg </p> </product> </sum>
-        </ifthen>
-      </function>
+    <fcs_function name="ladrc/z3-deg_sec2">
+      <function> <sum> <p> ladrc/z3-deg_sec2 </p> <product> <p> ladrc/k/L3 </p> <p> ladrc/err-deg </p> </product> </sum> </function>
     </fcs_function>
     <fcs_function name="ladrc/y-deg">  <!-- x1 = theta - theta_op at this sample -->
       <function> <difference> <p> attitude/theta-deg </p> <p> ladrc/theta-op-deg </p> </difference> </function>
@@ -463,8 +498,17 @@
     <fcs_function name="ladrc/lambda">
       <function> <quotient> <difference> <p> ladrc/cmd-deg </p> <p> ladrc/z1-deg </p> </difference>
                             <p> ladrc/rho-deg </p> </quotient> </function>
+      <output> ladrc/lambda-clamped </output>  <!-- inside the edge: no clamp -->
     </fcs_function>
-    <!-- consecutive samples whose last command was beyond the fin's travel or slew rate -->
+    <fcs_function name="ladrc/edge">  <!-- near the funnel's edge: a clamp or a yield may be due -->
+      <function> <gt> <abs> <p> ladrc/lambda </p> </abs> <p> ladrc/k/edge </p> </gt> </function>
+    </fcs_function>
+  </channel>
+
+  <!-- near the edge: consecutive samples whose last command was beyond the fin's travel or
+       slew rate (with saturation-samples = 1 only the last command counts, so the run need not
+       be counted elsewhere) and the yield test -->
+  <channel name="ladrc-edge" execute="ladrc/edge">
     <fcs_function name="ladrc/sat-run">
       <function>
         <ifthen>
@@ -512,8 +556,8 @@
     </fcs_function>
   </channel>
 
-  <!-- ===== every sample: control law (eqs. 15, 19, 51) ===== -->
-  <channel name="ladrc-law" execute="ladrc/sample">
+  <!-- near the edge (after a yield): the lambda clamp, counted -->
+  <channel name="ladrc-clamp" execute="ladrc/edge">
     <fcs_function name="ladrc/lambda-clamped">
       <function> <p> ladrc/lambda </p> </function>
       <clipto> <min> -ladrc/k/lambda-max </min> <max> ladrc/k/lambda-max </max> </clipto>
@@ -522,6 +566,13 @@
       <function> <sum> <p> ladrc/clamp-count </p>
         <gt> <abs> <p> ladrc/lambda </p> </abs> <p> ladrc/k/lambda-max </p> </gt> </sum> </function>
     </fcs_function>
+    <fcs_function name="ladrc/edge">  <!-- done: off until the next sample sets it -->
+      <function> <v> 0 </v> </function>
+    </fcs_function>
+  </channel>
+
+  <!-- ===== every sample: control law (eqs. 15, 19, 51) ===== -->
+  <channel name="ladrc-law" execute="ladrc/sample">
     <fcs_function name="ladrc/u-prev">
       <function> <p> ladrc/u </p> </function>
     </fcs_function>

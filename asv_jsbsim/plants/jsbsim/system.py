@@ -90,6 +90,7 @@ class P:
     m_sum_abs, m_sum_sq, m_sum_u2 = "ladrc/m/sum-abs-e", "ladrc/m/sum-sq-e", "ladrc/m/sum-u2"
     m_last_out, m_ct = "ladrc/m/last-out-sec", "ladrc/m/ct-sec"
     m_last_out_loose, m_ct_loose = "ladrc/m/last-out-loose-sec", "ladrc/m/ct-loose-sec"
+    m_in_tight, m_in_loose = "ladrc/m/in-tight", "ladrc/m/in-loose"
     m_max_ratio, m_violations = "ladrc/m/max-e-over-rho", "ladrc/m/violations"
     m_diverged = "ladrc/m/diverged-sec"
     #: the indexes as they were before the first sample outside the envelope

@@ -81,11 +81,11 @@ def bench_inside(cfg: BenchConfig = FULL, progress: Progress | None = None) -> d
     run's frames on the freshly trimmed FDM; ``simulate`` (the Python loop) and
     ``simulate_inside`` (controller, command and metrics inside JSBSim), both record off, timed
     between their progress reports (the frame loop, without the reset they do themselves); and
-    the controller alone (a copy of the
-    aircraft without the metrics system, parameters set, engaged), timed in blocks alternating
-    with bare blocks. Ratio = bare time / loop time = loop frame rate / bare frame rate, one per
-    repeat from measurements adjacent in time (the host's speed drifts on a shared machine);
-    the headline is the median over the repeats (``rate_over_bare_best``: best times instead).
+    the controller alone (a copy of the aircraft without the metrics system, parameters set,
+    engaged), timed in blocks alternating with bare blocks. Ratio = bare time / loop time =
+    loop frame rate / bare frame rate, one per repeat from measurements adjacent in time (the
+    host's speed drifts on a shared machine); the headline is the median over the repeats
+    (``rate_over_bare_best``: best times instead).
     """
     quiet()
     dt = 1e-3
@@ -102,7 +102,7 @@ def bench_inside(cfg: BenchConfig = FULL, progress: Progress | None = None) -> d
         t["reset"].append(time_reset(plant))
         t["bare"].append(time_bare(plant, frames))
         for key, fn in (("python", simulate), ("inside", simulate_inside)):
-            plant.step(0.0)  # so that the loop's own reset rebuilds, as the subtracted one did
+            plant.step(0.0)  # so that the loop's own reset rebuilds (a fresh FDM, as bare's)
             clock = _SampleClock(frames)
             t0, c0 = now(), cpu()
             res = fn(plant, loop_controller("ladrc_ppc", plant), cmd, dur, record=False,

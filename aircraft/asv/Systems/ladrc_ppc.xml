@@ -70,8 +70,8 @@
   (3: rho, lambda, the edge test) and the law (2). The saturation run, the yield test and the
   lambda clamp run only in samples where |lambda| exceeds min(yield-lambda, 1 - clamp-margin)
   ("near the edge"; with saturation-samples > 1 at every sample, since the run must be
-  counted), the restart only when the command moved. Disengaged, it costs the clock's first
-  test.
+  counted), the restart only when the command moved. Disengaged, it costs the clock's two
+  components, each stopping at its first test.
 -->
 <system name="ladrc-ppc">
   <!-- declared without a value (0) so that a system loaded before this one may create them -->
@@ -156,8 +156,8 @@
     </fcs_function>
   </channel>
 
-  <!-- sample clock and engage edge (the only components that run while disengaged, and then
-       only their first test). starting: engaged now but not in the previous frame, which set
+  <!-- sample clock and engage edge (with one frame per sample, the only components that run
+       while disengaged, and then only their first test). starting: engaged now but not in the previous frame, which set
        next-frame to this one. sample: nonzero (the frame number + 1) in the frames the
        controller samples, i.e. the engage frame and every frames-per-sample frames after it,
        0 otherwise; one frame per sample, it is also the next-frame of the following frame -->

@@ -12,6 +12,7 @@ source tree; a user's own JSBSim root overrides the aircraft.
 
 from __future__ import annotations
 
+import functools
 import importlib.resources
 import os
 from pathlib import Path
@@ -23,7 +24,8 @@ __all__ = ["ROOT_ENV", "default_jsbsim_root", "jsbsim_root", "scenario_dir", "so
 ROOT_ENV = "ASV_JSBSIM_ROOT"
 
 
-def _package_dir() -> Path:
+@functools.cache
+def _package_dir() -> Path:  # fixed for the life of the process
     return Path(str(importlib.resources.files("asv_jsbsim")))
 
 
@@ -48,7 +50,11 @@ def default_jsbsim_root() -> Path:
 
 def jsbsim_root() -> Path:
     """``$ASV_JSBSIM_ROOT`` if set, else :func:`default_jsbsim_root` (absolute)."""
-    env = os.environ.get(ROOT_ENV, "").strip()
+    return _absolute(os.environ.get(ROOT_ENV, "").strip(), os.getcwd())
+
+
+@functools.lru_cache(maxsize=8)
+def _absolute(env: str, cwd: str) -> Path:  # asked for several times per Monte Carlo run
     return Path(env).expanduser().resolve() if env else default_jsbsim_root().resolve()
 
 

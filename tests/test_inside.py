@@ -171,6 +171,7 @@ def test_divergence_stops_the_run_with_the_python_loops_status():
         st = res.status[0]
         assert not st.ok and "alpha" in st.reason and st.t_s > 0
         k = round(st.t_s / res.h)
+        assert res.n_done == k + 1  # the samples flown, recorded or not (as the Python loop)
         if record:
             assert res.n_done == k + 1 and abs(res.channel("alpha")[-1]) >= 1.6
             ref = metrics_from_trace(res.channel("error")[:k], res.channel("u_cmd")[:k],
@@ -179,6 +180,29 @@ def test_divergence_stops_the_run_with_the_python_loops_status():
             for key in ("av_deg", "sd_deg", "acc_deg2_s"):
                 assert got[key] == pytest.approx(ref[key], rel=1e-12), key
             assert got["settle_1e-3_s"] is None
+
+
+def test_a_run_with_no_sample_inside_the_envelope_has_no_mean_in_both_loops():
+    """Trimmed outside the envelope (α limit below the trim α; the scenario check refuses this,
+    so the loops are called directly): both loops stop at t = 0 after one sample; AV, SD and
+    max |e1|/ρ over no sample are None, not 0; ACC (∫u², empty) is 0."""
+    from asv_jsbsim.sim.envelope import Envelope
+    from asv_jsbsim.sim.inside import simulate_inside
+    from asv_jsbsim.sim.loop import simulate
+
+    sc = load_scenario("case1_nominal")
+    flight = build_flight(sc, "ladrc_ppc", PlantOptions(kind="jsbsim"))
+    plant = flight.plant
+    env = Envelope(max_abs_alpha_deg=0.99 * plant.trim_point.alpha_deg)
+    for run in (simulate, simulate_inside):
+        for record in (True, False):
+            res = run(plant, build_controller(sc, "ladrc_ppc", plant), flight.command, 0.1,
+                      envelope=env, record=record)
+            m = res.metrics.to_dict()
+            assert res.status[0].t_s == 0.0 and "alpha" in res.status[0].reason
+            assert res.n_done == 1, (run.__name__, record)
+            assert m["av_deg"] is None and m["sd_deg"] is None and m["max_e_over_rho"] is None
+            assert m["acc_deg2_s"] == 0.0 and m["funnel_violation_samples"] == 0
 
 
 def test_restart_outside_the_funnel_is_a_funnel_error():

@@ -213,3 +213,78 @@ def test_the_plant_flies_the_aircraft_it_names(tmp_path):
     iyy = [p.fdm["inertia/iyy-slugs_ft2"] for p in (base, twice)]
     assert iyy[1] == pytest.approx(2 * iyy[0], rel=1e-9)
     assert twice.b0 == pytest.approx(base.b0 / 2, rel=1e-6)
+
+
+def _count_loads(monkeypatch) -> list:
+    """Record every aircraft load of acquire_fdm (a recycled FDM is not loaded)."""
+    from asv_jsbsim.plants.jsbsim import fdm as fdm_module
+
+    loads: list = []
+    real = fdm_module.create_fdm
+
+    def counted(*args, **kw):
+        loads.append(kw.get("name"))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(fdm_module, "create_fdm", counted)
+    monkeypatch.setattr(fdm_module, "_POOL", {})
+    return loads
+
+
+@pytest.mark.parametrize("loop", ["python", "jsbsim"])
+def test_a_released_fdm_is_recycled_and_flies_the_same_bits(monkeypatch, loop):
+    """A plant that is gone (or reset after flying) releases its FDM; the next plant of the
+    same aircraft files, dt and planet takes it back instead of loading the aircraft again,
+    reset to the freshly loaded state (JSBSim's reset_to_initial_conditions and every writable
+    property as after the load). A flight on it equals a flight on a new load to the bit,
+    whatever flew on it before (other perturbations, the other loop's system engaged)."""
+    from asv_jsbsim.scenario.build import PlantOptions, fly
+
+    loads = _count_loads(monkeypatch)
+    sc = load_scenario("scenarios/case3_montecarlo.toml").model_copy(update={"duration_s": 0.6})
+    p1 = {"m_alpha_scale": 1.1, "jz_scale": 0.9, "m_delta_scale": 1.05}
+    p2 = {"m_alpha_scale": 0.93, "jz_scale": 1.2, "m_delta_scale": 0.8, "m0_scale": 1.3}
+
+    def run(pert, how=loop):
+        return fly(sc, "ladrc_ppc", PlantOptions(kind="jsbsim", perturbations=pert, loop=how))
+
+    fresh = run(p1)
+    assert len(loads) == 1
+    run(p2, "jsbsim")
+    run(p2, "python")
+    again = run(p1)
+    assert len(loads) == 1  # three more flights, no new load
+    assert set(fresh.channels) == set(again.channels) and fresh.n_done == again.n_done > 0
+    for name in fresh.channels:
+        assert np.array_equal(fresh.channels[name], again.channels[name], equal_nan=True), name
+    assert fresh.metrics.to_dict() == again.metrics.to_dict()
+
+
+def test_an_fdm_still_held_or_of_changed_files_is_not_recycled(monkeypatch, tmp_path):
+    """Recycling never hands out an FDM somebody still references, and a changed aircraft file
+    (size or modification time) means a new load."""
+    import os
+    import shutil
+
+    from asv_jsbsim.resources import default_jsbsim_root
+
+    loads = _count_loads(monkeypatch)
+    p = JSBSimPlant()
+    held = p.fdm
+    del p
+    q = JSBSimPlant()
+    assert q.fdm is not held and len(loads) == 2
+    del q, held
+    JSBSimPlant()  # the two released FDMs: one of them, no load
+    assert len(loads) == 2
+
+    shutil.copytree(default_jsbsim_root() / "aircraft" / "asv", tmp_path / "aircraft" / "asv")
+    JSBSimPlant(root=tmp_path)  # another root: a load, then released
+    assert len(loads) == 3
+    JSBSimPlant(root=tmp_path)
+    assert len(loads) == 3
+    xml = tmp_path / "aircraft" / "asv" / "Systems" / "elevator.xml"
+    st = xml.stat()
+    os.utime(xml, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    JSBSimPlant(root=tmp_path)
+    assert len(loads) == 4

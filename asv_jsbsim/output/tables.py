@@ -75,7 +75,9 @@ def grid(header: Sequence[str], rows: Sequence[Sequence[str]], markdown: bool = 
 def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool = False) -> str:
     """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ)."""
     names = list(metrics)
-    rows = [[LABELS[k]] + [fmt(metrics[n].get(k)) for n in names] for k in KEYS]
+    # None: CT not converged; AV, SD (and max |e1|/ρ) of a run with no sample in the envelope
+    rows = [[LABELS[k]] + [(fmt if k == "ct_s" else num)(metrics[n].get(k)) for n in names]
+            for k in KEYS]
     settle = [[LABELS[k]] + [_settled(metrics[n], k, "not settled") for n in names]
               for k, _ in reversed(SETTLE_KEYS) if any(k in metrics[n] for n in names)]
     rows[1:1] = [[LABELS["ct_1e-3_s"]] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names],
@@ -83,7 +85,7 @@ def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool =
     rows.append([LABELS["acc_rad2_s"]] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
     if any("max_e_over_rho" in metrics[n] for n in names):
         rows.append([LABELS["max_e_over_rho"]] + [
-            fmt(metrics[n].get("max_e_over_rho"), 3) if "max_e_over_rho" in metrics[n] else "—"
+            num(metrics[n].get("max_e_over_rho"), 3) if "max_e_over_rho" in metrics[n] else "—"
             for n in names])
         rows.append([LABELS["funnel_violation_time_s"]] + [
             fmt(metrics[n].get("funnel_violation_time_s"), 3)

@@ -3,6 +3,7 @@ flight condition can be trimmed at all (run before JSBSim is asked to)."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 from ..errors import TrimError
@@ -15,6 +16,7 @@ __all__ = ["closed_form_trim", "trim_problem"]
 ALPHA_RANGE_DEG = (-2.0, 15.0)
 
 
+@functools.lru_cache(maxsize=256)  # pure; a Monte Carlo checks the same condition every run
 def closed_form_trim(
     vehicle: Vehicle,
     qbar_pa: float,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -98,9 +99,8 @@ def aircraft_dir(name: str = "asv", root: Path | None = None) -> Path:
     """Folder ``<root>/aircraft/<name>`` (``root`` = a JSBSim root; default
     :func:`~asv_jsbsim.resources.jsbsim_root`)."""
     _validate_name(name, "aircraft")
-    base = (Path(root) if root is not None else jsbsim_root()) / "aircraft"
-    base = base.resolve()
-    folder = (base / name).resolve()
+    base, folder = _resolved(str(Path(root) if root is not None else jsbsim_root()), name,
+                             os.getcwd())
     if folder.parent != base:
         raise VehicleDataError(f"aircraft name {name!r} escapes the aircraft folder {base}")
     xml = folder / f"{name}.xml"
@@ -110,6 +110,13 @@ def aircraft_dir(name: str = "asv", root: Path | None = None) -> Path:
         raise VehicleDataError(f"aircraft {name!r} not found: no {xml}"
                                + (f" (known aircraft: {', '.join(known)})" if known else ""))
     return folder
+
+
+@functools.lru_cache(maxsize=64)
+def _resolved(root: str, name: str, cwd: str) -> tuple[Path, Path]:
+    """(root/aircraft, root/aircraft/name) resolved (a Monte Carlo asks once per file read)."""
+    base = (Path(root) / "aircraft").resolve()
+    return base, (base / name).resolve()
 
 
 def _parse(path: Path) -> ET.Element:
@@ -159,8 +166,18 @@ def load_reset(
     """Parse the reset file ``aircraft/<name>/<reset>.xml`` (JSBSim initialisation format v1)."""
     _validate_name(reset, "reset file")
     path = aircraft_dir(name, root) / f"{reset}.xml"
-    if not path.is_file():
+    try:
+        st = path.stat()
+    except OSError:
+        st = None
+    if st is None or not path.is_file():
         raise VehicleDataError(f"reset file not found: {path}")
+    return _load_reset(path, reset, st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
+    """The reset file parsed once per version (size and modification time)."""
     doc = _parse(path)
     if doc.tag != "initialize":
         raise VehicleDataError(f"{path}: root element is <{doc.tag}>, expected <initialize>")
@@ -196,10 +213,11 @@ def load_vehicle(
     Monte Carlo that builds a plant per run does not re-read the XML.
     """
     folder = aircraft_dir(name, root)
-    return _load_vehicle(folder, name, root, reset, _file_versions(folder))
+    return _load_vehicle(folder, name, root, reset, file_versions(folder))
 
 
-def _file_versions(folder: Path) -> tuple:
+def file_versions(folder: Path) -> tuple:
+    """(path, mtime, size) of the aircraft's XML files: what a cache of it is keyed on."""
     files = sorted([*folder.glob("*.xml"), *folder.glob("Systems/*.xml")])
     return tuple((str(f), st.st_mtime_ns, st.st_size) for f in files for st in [f.stat()])
 

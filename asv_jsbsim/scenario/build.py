@@ -27,7 +27,7 @@ from ..plants.base import Plant
 from ..plants.delay import FineInputDelay, FractionalInputDelay, InputDelay
 from ..plants.reduced import FlightCondition, ReducedPitchModel, trim_elevator
 from ..plants.sensor import RunSeededSensor, SensedPlant
-from ..plants.vehicle import load_vehicle
+from ..plants.vehicle import Vehicle, load_vehicle
 from ..resources import jsbsim_root
 from ..sim.envelope import Envelope
 from ..sim.loop import Event, Observer, RunResult, simulate
@@ -81,9 +81,10 @@ class PlantOptions:
     delay_substeps: int = 1
 
 
-def flight_condition(sc: Scenario) -> FlightCondition:
-    """The scenario's altitude and speed, defaulting to the aircraft's cruise reset file."""
-    v = load_vehicle(sc.plant.aircraft)
+def flight_condition(sc: Scenario, vehicle: Vehicle | None = None) -> FlightCondition:
+    """The scenario's altitude and speed, defaulting to the aircraft's cruise reset file
+    (``vehicle``: the scenario's aircraft, if already loaded)."""
+    v = vehicle or load_vehicle(sc.plant.aircraft)
     return FlightCondition(sc.plant.altitude_m or v.cruise_altitude_m,
                            sc.plant.speed_mps or v.cruise_speed_mps)
 
@@ -122,15 +123,17 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
     """The scenario's plant with ``options`` applied, sensor included."""
     kind = _plant_kind(sc, options.kind)
     cfg = sc.plant
+    vehicle = None
     if kind != sc.plant.kind or options.alpha_op_deg is None:
-        why = flyable_problem(sc, kind)
+        vehicle = load_vehicle(cfg.aircraft)
+        why = flyable_problem(sc, kind, vehicle)
         if why:
             raise ConfigurationError(f"scenario {sc.name!r}: {why}")
     pert = {**sc.perturbations, **(options.perturbations or {})}
     if options.plant is not None:
         return _with_sensor(sc, options.plant, options)
-    vehicle = load_vehicle(cfg.aircraft)
-    cond = flight_condition(sc)
+    vehicle = vehicle or load_vehicle(cfg.aircraft)
+    cond = flight_condition(sc, vehicle)
     delayed = bool(np.any(np.asarray(options.input_delay_s) != 0))
     fine = kind == "jsbsim" and (options.delay_substeps > 1 or delayed)
     h = sc.sample_period_s / (options.delay_substeps if fine else 1)
@@ -156,7 +159,7 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
         from ..plants.jsbsim.plant import JSBSimPlant
 
         plant = JSBSimPlant(
-            aircraft=cfg.aircraft, condition=cond, h=h,
+            aircraft=cfg.aircraft, condition=cond, h=h, vehicle=vehicle,
             dt=options.jsbsim_dt_s or (None if fine else cfg.jsbsim_dt_s) or h,
             speed_hold=cfg.speed_hold if options.speed_hold is None else options.speed_hold,
             flat_earth=cfg.flat_earth if options.flat_earth is None else options.flat_earth,

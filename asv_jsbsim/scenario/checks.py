@@ -21,7 +21,7 @@ from ..errors import ConfigurationError, VehicleDataError
 from ..plants.atmosphere import isa
 from ..plants.reduced import FlightCondition
 from ..plants.trim import closed_form_trim, trim_problem
-from ..plants.vehicle import load_vehicle
+from ..plants.vehicle import Vehicle, load_vehicle
 from .schema import MAX_SAMPLES, PERTURBATION_RANGES, ControllerConfig, Scenario
 
 __all__ = ["MAX_FRAMES", "flyable_problem", "restarts_on_step", "scenario_problems"]
@@ -130,12 +130,14 @@ def _perturbations(sc: Scenario) -> list[str]:
     return out
 
 
-def flyable_problem(sc: Scenario, kind: str | None = None) -> str | None:
+def flyable_problem(sc: Scenario, kind: str | None = None, vehicle: Vehicle | None = None
+                    ) -> str | None:
     """Why the scenario's flight condition cannot be flown on plant ``kind`` (default: the
     scenario's), or None. JSBSim needs a trimmable level flight; so does the reduced model
-    about JSBSim's trim (``operating_point = "trim"``)."""
+    about JSBSim's trim (``operating_point = "trim"``). ``vehicle``: the scenario's aircraft,
+    if already loaded."""
     kind = kind or sc.plant.kind
-    v = load_vehicle(sc.plant.aircraft)
+    v = vehicle or load_vehicle(sc.plant.aircraft)
     cond = FlightCondition(sc.plant.altitude_m or v.cruise_altitude_m,
                            sc.plant.speed_mps or v.cruise_speed_mps)
     if kind != "jsbsim" and sc.plant.operating_point != "trim":

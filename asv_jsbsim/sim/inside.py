@@ -270,8 +270,8 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
               "yield_samples": round(val["yields"])} if controller.has_funnel else {}
     result.metrics = acc.result(**counts)
     result.status = [status]
-    if not (result.channels or result.n_done):
-        result.n_done = 0
+    if not result.channels:  # nothing recorded: the samples flown, as the Python loop says
+        result.n_done = done
     if progress is not None:
         progress(n, n)
     return result

@@ -88,17 +88,18 @@ class Metrics:
         return self.acc_deg2_s * RAD2_PER_DEG2
 
     def run(self, i: int) -> Metrics:
-        """The metrics of run i of a batch, as plain floats/ints (CT None if not converged)."""
+        """The metrics of run i of a batch, as plain floats/ints (CT None if not converged; AV,
+        SD and max |e1|/ρ None for a run with no sample inside the envelope)."""
         def pick(x, cast=float):
             return None if x is None else cast(np.asarray(x).reshape(-1)[i])
-        def time(x):
+        def time(x):  # NaN: None
             t = pick(x)
             return None if t is None or math.isnan(t) else t
 
         return Metrics(
             ct_s=time(self.ct_s), ct_loose_s=time(self.ct_loose_s), settle_s=time(self.settle_s),
-            av_deg=pick(self.av_deg), sd_deg=pick(self.sd_deg), acc_deg2_s=pick(self.acc_deg2_s),
-            max_e_over_rho=pick(self.max_e_over_rho),
+            av_deg=time(self.av_deg), sd_deg=time(self.sd_deg),
+            acc_deg2_s=pick(self.acc_deg2_s), max_e_over_rho=time(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
             clamp_samples=pick(self.clamp_samples, int),
             yield_samples=pick(self.yield_samples, int), h=self.h,
@@ -128,7 +129,7 @@ class Metrics:
             d[settle_key(tol).replace("settle_", "last_out_")] = last
         d |= {"av_deg": m.av_deg, "sd_deg": m.sd_deg, "acc_deg2_s": m.acc_deg2_s,
               "acc_rad2_s": m.acc_rad2_s}
-        if m.max_e_over_rho is not None:
+        if m.funnel_violation_samples is not None:
             d |= {"max_e_over_rho": m.max_e_over_rho,
                   "funnel_violation_samples": m.funnel_violation_samples,
                   "funnel_violation_time_s": m.funnel_violation_samples * m.h,
@@ -213,12 +214,16 @@ class MetricAccumulator:
 
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
         """The indexes so far; the funnel counters come from the controller (λ clamps, yields)."""
-        n = np.maximum(self.n - self.skipped, 1) if np.any(self.skipped) else max(self.n, 1)
-        av = self.sum_abs / n
-        sd = np.sqrt(np.maximum(self.sum_sq / n - av * av, 0.0))
+        counted = self.n - self.skipped
+        n = np.maximum(counted, 1) if np.any(self.skipped) else max(self.n, 1)
+        # no sample inside the envelope (a run that starts outside it): no mean, no maximum
+        none = np.broadcast_to(counted <= 0, np.shape(self.sum_abs))
+        av = np.where(none, np.nan, self.sum_abs / n)
+        sd = np.where(none, np.nan, np.sqrt(np.maximum(self.sum_sq / n - av * av, 0.0)))
         kw = {}
         if self.funnel:
-            kw = {"max_e_over_rho": self.max_ratio, "funnel_violation_samples": self.violations,
+            kw = {"max_e_over_rho": np.where(none, np.nan, self.max_ratio),
+                  "funnel_violation_samples": self.violations,
                   "clamp_samples": np.zeros_like(self.violations) if clamp_samples is None
                   else np.asarray(clamp_samples),
                   "yield_samples": np.zeros_like(self.violations) if yield_samples is None

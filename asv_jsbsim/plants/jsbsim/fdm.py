@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import sys
 import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -22,18 +23,20 @@ import numpy as np
 from ...errors import JSBSimError, TrimError
 from ...resources import jsbsim_root
 from ...units import FT, G0, PSF, SLUG_FT3
-from ..vehicle import aircraft_dir, load_reset
+from ..vehicle import aircraft_dir, file_versions, load_reset
 
 __all__ = [
     "LogCapture",
     "LogRecord",
     "Properties",
     "TrimPoint",
+    "acquire_fdm",
     "capture_jsbsim_log",
     "create_fdm",
     "flat_planet_xml",
     "linearise",
     "quiet",
+    "release_fdm",
     "set_cruise_ic",
     "trim",
 ]
@@ -223,6 +226,64 @@ def create_fdm(
         fdm.set_dt(dt)
         _load(fdm, name)
     return fdm
+
+
+# --------------------------------------------------------------------------------------------
+# Recycling: a released FDM reset to its freshly loaded state instead of a new load
+
+
+#: key → the released FDMs (each with its property nodes, once resolved)
+_POOL: dict[tuple, list[tuple[jsbsim.FGFDMExec, list | None]]] = {}
+#: key → (names, values) of the writable properties of a freshly loaded FDM
+_FRESH: dict[tuple, tuple[list[str], list[float]]] = {}
+_POOL_SIZE = 2  # per key: a study needs one per process
+
+
+def fdm_key(dt: float, *, root: Path | None = None, flat_earth: bool = False,
+            name: str = "asv") -> tuple:
+    """What a recycled FDM must share with a new one: the aircraft's files (paths, sizes and
+    modification times), dt and the planet."""
+    root = Path(root) if root is not None else jsbsim_root()
+    return (str(root), name, float(dt), bool(flat_earth),
+            file_versions(aircraft_dir(name, root)))
+
+
+def acquire_fdm(dt: float = 1e-3, *, root: Path | None = None, flat_earth: bool = False,
+                name: str = "asv") -> tuple[jsbsim.FGFDMExec, tuple]:
+    """:func:`create_fdm`, or an FDM released with the same :func:`fdm_key` and held by
+    nobody else, brought back to the state of a fresh load: ``reset_to_initial_conditions``
+    and every writable property set back to its value after loading (flights on it are
+    bit-identical to flights on a new load, tested; a Monte Carlo run saves the load, ~5 ms).
+    Returns (fdm, token); give both to :func:`release_fdm` when done with the FDM."""
+    key = fdm_key(dt, root=root, flat_earth=flat_earth, name=name)
+    pool = _POOL.get(key, [])
+    while pool:
+        fdm, nodes = pool.pop()
+        if sys.getrefcount(fdm) > 2:  # held elsewhere (here: this frame and the call's arg)
+            continue
+        names, values = _FRESH[key]
+        fdm.reset_to_initial_conditions(0)
+        if nodes is None:
+            pm = fdm.get_property_manager()
+            nodes = [pm.get_node(n) for n in names]
+        for node, value in zip(nodes, values, strict=True):
+            if node.get_double_value() != value:
+                node.set_double_value(value)
+        return fdm, (key, nodes)
+    fdm = create_fdm(dt, root=root, flat_earth=flat_earth, name=name)
+    if key not in _FRESH:
+        names = [c[:-5] for c in fdm.get_property_catalog() if c.endswith(" (RW)")]
+        _FRESH[key] = (names, [fdm[n] for n in names])
+    return fdm, (key, None)
+
+
+def release_fdm(fdm: jsbsim.FGFDMExec, token: tuple) -> None:
+    """Offer ``fdm`` (from :func:`acquire_fdm`, with its ``token``) for recycling; its holder
+    must not use it afterwards."""
+    key, nodes = token
+    pool = _POOL.setdefault(key, [])
+    if len(pool) < _POOL_SIZE:
+        pool.append((fdm, nodes))
 
 
 def set_cruise_ic(

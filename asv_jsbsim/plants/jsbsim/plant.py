@@ -15,6 +15,7 @@ that actually drove each frame of the interval just simulated (JSBSim's own
 
 from __future__ import annotations
 
+import weakref
 from pathlib import Path
 
 from ...control.controllers import ActuatorLimits
@@ -22,8 +23,8 @@ from ...errors import ConfigurationError
 from ...units import DEG, FT
 from ..base import PERTURBATIONS, Sample, check_perturbation
 from ..reduced import FlightCondition
-from ..vehicle import load_vehicle
-from .fdm import Properties, create_fdm, set_cruise_ic, trim
+from ..vehicle import Vehicle, load_vehicle
+from .fdm import Properties, acquire_fdm, release_fdm, set_cruise_ic, trim
 
 __all__ = ["IDEAL_ACTUATOR", "PROPERTY_OF", "ROTATIONAL_INTEGRATORS", "JSBSimPlant"]
 
@@ -68,8 +69,10 @@ class JSBSimPlant:
                  ablation: dict[str, float] | None = None,
                  ablation_after_trim: dict[str, float] | None = None,
                  root: Path | None = None,
-                 integrators: tuple[int, int] | None = None) -> None:
-        self.vehicle = load_vehicle(aircraft, root)
+                 integrators: tuple[int, int] | None = None,
+                 vehicle: Vehicle | None = None) -> None:
+        #: the aircraft's data (``vehicle``: already loaded from the same aircraft and root)
+        self.vehicle = vehicle if vehicle is not None else load_vehicle(aircraft, root)
         self.aircraft = aircraft
         self.condition = condition or FlightCondition(self.vehicle.cruise_altitude_m,
                                                       self.vehicle.cruise_speed_mps)
@@ -99,6 +102,7 @@ class JSBSimPlant:
         self.record_extras = True
         self._fresh = False
         self.fdm = None
+        self._lease: weakref.finalize | None = None
         self.reset()
 
     # -- Plant interface -------------------------------------------------------------------
@@ -112,8 +116,10 @@ class JSBSimPlant:
         if self._fresh and self._get["time"]() == self._fresh_time:
             self._apply_after_trim()
             return self._sample(self._pos_prev - self.delta_op)
-        fdm = create_fdm(self.dt, flat_earth=self.flat_earth, root=self.root,
-                         name=self.aircraft)
+        self._release()
+        fdm, token = acquire_fdm(self.dt, flat_earth=self.flat_earth, root=self.root,
+                                 name=self.aircraft)
+        self._lease = weakref.finalize(self, release_fdm, fdm, token)
         set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps, root=self.root,
                       name=self.aircraft)
         for name, value in self.ablation.items():
@@ -154,6 +160,15 @@ class JSBSimPlant:
         self._pos_prev = self.r["pos"].get_double_value()
         self._fresh, self._fresh_time = True, self._get["time"]()
         return self._sample(self._pos_prev - self.delta_op)
+
+    def _release(self) -> None:
+        """Give the current FDM back for recycling (:func:`.fdm.acquire_fdm`)."""
+        if self._lease is not None:
+            self.fdm = self.props = self.r = self.cmd = self._get = None
+            self._cmd_set = self._run = self._pos_get = self._theta = self._q = None
+            self._alpha = self._mach = self._alt = None
+            self._lease()
+            self._lease = None
 
     def _apply_after_trim(self) -> None:
         """``ablation_after_trim`` switches: the trim is the full-physics one and each switch

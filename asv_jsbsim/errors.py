@@ -47,6 +47,10 @@ class UsageError(AsvError):
     """A bad command-line flag or combination of flags."""
 
 
+class TelemetryError(AsvError, RuntimeError):
+    """The Rerun viewer or server asked for cannot be reached or started (e.g. a port taken)."""
+
+
 class ConfigurationError(AsvError, ValueError):
     """Parameters that cannot work together (controller gains, sample period vs dt, ...)."""
 

@@ -443,6 +443,62 @@ def test_connect_without_viewer_falls_back_to_save(tmp_path, capsys):
     assert "no Rerun viewer is listening" in capsys.readouterr().err
 
 
+class _NotRerun:
+    """A TCP listener that is not a Rerun viewer (it answers like an HTTP/1.1 server)."""
+
+    def __enter__(self):
+        import threading
+
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(4)
+        self.port = self.sock.getsockname()[1]
+
+        def serve():
+            while True:
+                try:
+                    conn, _ = self.sock.accept()
+                except OSError:
+                    return
+                with conn:
+                    conn.recv(64)
+                    conn.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n")
+
+        threading.Thread(target=serve, daemon=True).start()
+        return self
+
+    def __exit__(self, *exc):
+        self.sock.close()
+
+
+def test_connect_to_something_that_is_not_rerun_falls_back_to_save(tmp_path, capsys):
+    """A port that is open but does not answer gRPC's HTTP/2 handshake: the telemetry goes to a
+    file (streaming it there would lose it), and that is said; a real Rerun server passes the
+    same probe (test_serve_binds_to_localhost_and_delivers)."""
+    from asv_jsbsim.output.telemetry.server import speaks_grpc
+
+    with _NotRerun() as other:
+        assert not speaks_grpc("127.0.0.1", other.port)
+        tel = Telemetry(parse_rerun_mode(f"connect=127.0.0.1:{other.port}"),
+                        recording_name="c", default_path=tmp_path)
+        tel.log_result(run_pair(0.1)[0])
+        assert tel.close() == tmp_path / "c.rrd"
+    assert "does not answer as a Rerun viewer" in capsys.readouterr().err
+    assert "/pitch/theta/ladrc" in entities(tmp_path / "c.rrd")
+
+
+def test_serve_on_a_port_taken_by_another_program_is_a_clear_error(tmp_path):
+    from asv_jsbsim.errors import TelemetryError
+
+    with _NotRerun() as other:
+        with pytest.raises(TelemetryError, match=f"port {other.port} .* not a Rerun server"):
+            Telemetry(parse_rerun_mode(f"serve=127.0.0.1:{other.port}:{free_port()}"),
+                      recording_name="s")
+        with pytest.raises(TelemetryError, match=f"port {other.port} .* is taken"):
+            Telemetry(parse_rerun_mode(f"serve=127.0.0.1:{free_port()}:{other.port}"),
+                      recording_name="s")
+
+
 def test_off_mode_does_nothing(tmp_path):
     with Telemetry(parse_rerun_mode("off"), recording_name="off",
                    default_path=tmp_path) as tel:
@@ -481,6 +537,9 @@ def test_serve_binds_to_localhost_and_delivers(tmp_path, capsys):
         pytest.skip(f"could not bind the serve ports: {exc}")
     server = tel.server
     assert server is not None
+    from asv_jsbsim.output.telemetry.server import speaks_grpc
+
+    assert speaks_grpc("127.0.0.1", grpc) and not speaks_grpc("127.0.0.1", web)
     try:
         assert tel.web_url is not None and tel.web_url in capsys.readouterr().err
         if Path("/proc/net/tcp").exists():

@@ -72,3 +72,25 @@ def test_montecarlo_writes_a_verified_recording(tmp_path: Path):
     ents = verify(out / "tiny_mc-mc-reduced.rrd")
     assert {"/montecarlo/summary", "/montecarlo/av_deg/ladrc",
             "/pitch/theta/ladrc/nominal"} <= ents
+
+
+def test_a_run_interrupted_in_flight_keeps_a_verified_recording_of_it(tmp_path: Path, capsys,
+                                                                     monkeypatch):
+    """Ctrl-C after the first 0.5 s of a flight were streamed: the recording of them is
+    finished, kept and said (a failure before any flight leaves none: test_third_party)."""
+    from asv_jsbsim.errors import EXIT_INTERRUPTED
+    from asv_jsbsim.output.telemetry.runlog import RunLog
+
+    real = RunLog.on_chunk
+
+    def interrupt(self, result, k0, k1):
+        real(self, result, k0, k1)
+        if k1 >= 500:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(RunLog, "on_chunk", interrupt)
+    out = tmp_path / "run"
+    assert main(["run", str(_short(tmp_path, 2.0)), "--plant", "reduced", "--out", str(out),
+                 "--controller", "ladrc"]) == EXIT_INTERRUPTED
+    assert "recording of the flights before the failure is kept" in capsys.readouterr().err
+    assert "/pitch/theta/reduced/ladrc" in verify(out / "short-reduced.rrd")

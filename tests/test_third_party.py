@@ -89,10 +89,15 @@ def test_stock_cli_refuses_bad_rates_and_flight_conditions(tmp_path, capsys, fla
     assert not out.exists()
 
 
-def test_a_failed_stock_command_removes_its_copy(tmp_path, capsys):
-    """An untrimmable flight condition (exit 2) leaves no installed copy behind."""
+@pytest.mark.parametrize("rerun", ["off", "save"])
+def test_a_failed_stock_command_removes_its_copy(tmp_path, capsys, rerun):
+    """An untrimmable flight condition (exit 2) leaves no installed copy behind, and no
+    recording of a flight that never flew."""
     out = tmp_path / "st"
-    rc = main(["stock", "Concorde", "--mach", "0.2", "--altitude-ft", "60000", "--rerun", "off",
-               "--out", str(out)])
+    (out / "keep.txt").parent.mkdir()
+    (out / "keep.txt").write_text("a file of the user's")
+    rc = main(["stock", "Concorde", "--mach", "0.2", "--altitude-ft", "60000", "--rerun", rerun,
+               "--out", str(out), "--overwrite"])
     assert rc == 2 and "trim" in capsys.readouterr().err
     assert not (out / "jsbsim").exists()
+    assert sorted(p.name for p in out.iterdir() if p.name != ".asv-jsbsim-files") == ["keep.txt"]

@@ -150,8 +150,10 @@ def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str]
         for tags, res in selected:
             what = "nominal" if tags["run"] < 0 else f"run{tags['run']:05d} ({tags['selection']})"
             tel.log_result(res, f"{tags['controller']}/{what}")
-    finally:
-        path = tel.close()
+    except BaseException:
+        tel.close(failed=True)
+        raise
+    path = tel.close()
     return str(path) if path else None
 
 

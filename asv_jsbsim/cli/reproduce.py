@@ -56,8 +56,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             report = reproduce(plants, out, telemetry=tel, progress=log.info,
                                timeseries=args.timeseries, cases=cases,
                                leso_order=args.leso_order)
-        finally:
-            rrd = tel.close() if tel else None
+        except BaseException:
+            if tel:
+                tel.close(failed=True)
+            raise
+        rrd = tel.close() if tel else None
     print(print_tables(report, plants))
     n = sum(1 for p in out.rglob("*") if p.is_file())
     print(f"\nwrote {n} files to {out} (reproduction.json, reproduction.md, time series, "

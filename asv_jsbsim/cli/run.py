@@ -60,8 +60,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         observers = (lambda name: [tel.observer(f"{plant}/{name}")]) if tel else None
         try:
             res = run_scenario(sc, plant, names, observers=observers, progress=prog)
-        finally:
-            rrd = tel.close() if tel else None
+        except BaseException:
+            if tel:
+                tel.close(failed=True)
+            raise
+        rrd = tel.close() if tel else None
         written = [out / "metrics.json"]
         write_json(written[0], {"scenario": sc.name, "plant": plant, **res.metrics(),
                                 "provenance": provenance(scenario_sha256=scenario_sha256(sc))})

@@ -88,8 +88,11 @@ def cmd_stock(args: argparse.Namespace) -> int:
             res = fly_stock(sc, args.aircraft, out / "jsbsim", mach=mach, altitude_ft=alt,
                             controllers=names, loop=args.loop, observers=observers,
                             source=args.source)
-        finally:
-            rrd = tel.close() if tel else None
+        except BaseException:
+            if tel:
+                tel.close(failed=True)
+            raise
+        rrd = tel.close() if tel else None
         first = next(iter(res.results.values()))
         write_json(out / "metrics.json", {"scenario": sc.name, "aircraft": args.aircraft,
                                           "loop": args.loop, "plant": first.params["plant"],

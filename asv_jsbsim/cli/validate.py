@@ -106,8 +106,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
                               jsbsim_dt=args.jsbsim_dt, numerics=not args.no_numerics,
                               sweep=not args.no_sweep, observers=observers if tel else None,
                               progress=log.info)
-        finally:
-            rrd = tel.close() if tel else None
+        except BaseException:
+            if tel:
+                tel.close(failed=True)
+            raise
+        rrd = tel.close() if tel else None
     print(ablation_table(report["scenarios"]))
     for line in report["summary"]:
         print("\n" + line)

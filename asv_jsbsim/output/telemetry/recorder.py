@@ -33,13 +33,14 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
+from ...errors import TelemetryError
 from ...files import PARTIAL_SUFFIX, note_written
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
 from .modes import DEFAULT_GRPC_PORT, RerunMode, parse_rerun_mode
 from .runlog import RunLog
-from .server import VIEWER_MEMORY_LIMIT, headless, listening, say, start_server
+from .server import VIEWER_MEMORY_LIMIT, headless, listening, say, speaks_grpc, start_server
 
 __all__ = ["APP_ID", "DEFAULT_RATE_HZ", "Telemetry"]
 
@@ -152,9 +153,14 @@ class Telemetry:
         elif m.kind == "connect":
             u = urllib.parse.urlsplit(m.url)
             port = u.port or (443 if u.scheme == "rerun+https" else DEFAULT_GRPC_PORT)
-            if not listening(u.hostname or "127.0.0.1", port):
+            host = u.hostname or "127.0.0.1"
+            if not listening(host, port):
                 self._save(None, f"no Rerun viewer is listening at {m.url} "
                                  "(start one with `rerun`)")
+                return
+            if not speaks_grpc(host, port):
+                self._save(None, f"what listens at {m.url} does not answer as a Rerun viewer "
+                                 "(no gRPC)")
                 return
             rec.connect_grpc(m.url, default_blueprint=bp)
         elif m.kind == "serve":
@@ -168,8 +174,16 @@ class Telemetry:
         self.web_url = (f"http://{host}:{m.web_port}/?url="
                         f"{urllib.parse.quote(self.grpc_url, safe='')}")
         if listening(near, m.port):
+            if not speaks_grpc(near, m.port):
+                raise TelemetryError(
+                    f"--rerun serve: port {m.port} on {m.host} is taken by a program that is "
+                    f"not a Rerun server; choose others with serve=HOST:PORT:WEB_PORT")
             say(f"reusing the Rerun server already listening on {host}:{m.port}")
         else:
+            if listening(near, m.web_port):
+                raise TelemetryError(
+                    f"--rerun serve: the web viewer's port {m.web_port} on {m.host} is taken; "
+                    f"choose another with serve=HOST:PORT:WEB_PORT")
             self.server = start_server(m)
             if not self.keep_serving:  # also on an exception or a crash of the caller
                 atexit.register(self.stop_server)
@@ -315,11 +329,21 @@ class Telemetry:
         for log in self._runs.values():
             log.flush()
 
-    def close(self) -> Path | None:
+    def close(self, *, failed: bool = False) -> Path | None:
         """Flush, send the layout and finish the recording; returns the .rrd path when saved,
-        else None."""
+        else None. ``failed``: the command is failing; a saved recording that holds no flight
+        is removed (nothing was flown), one that does is kept, and that is said."""
         if self.rec is None:
             return None
+        empty = not any(log.seen for log in self._runs.values()) and not self._summary
+        if failed and empty and self._writing is not None:
+            self.rec.disconnect()
+            self._writing.unlink(missing_ok=True)
+            self._writing = self.rec = None
+            self.stop_server()
+            return None
+        if failed and self.mode.kind == "save":
+            say(f"the recording of the flights before the failure is kept: {self.path}")
         self.flush()
         rewrite = self.mode.kind == "save" and self.layout != "run"
         if not rewrite:

@@ -13,6 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from ...errors import TelemetryError
 from .modes import RerunMode
 
 __all__ = ["SERVER_MEMORY_LIMIT", "VIEWER_MEMORY_LIMIT", "headless", "listening", "rerun_binary",
@@ -40,6 +41,29 @@ def listening(host: str, port: int, timeout: float = 0.3) -> bool:
             return True
     except OSError:
         return False
+
+
+#: HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113, sect. 3.4)
+_H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+
+
+def speaks_grpc(host: str, port: int, timeout: float = 1.0) -> bool:
+    """Whether what listens at host:port answers as an HTTP/2 (gRPC) server does: with a
+    SETTINGS frame. Rerun's viewer and server do; a web server or another service on that port
+    does not, and streaming to it would lose the telemetry."""
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as sock:
+            sock.settimeout(timeout)
+            sock.sendall(_H2_PREFACE)
+            head = b""
+            while len(head) < 9:
+                part = sock.recv(9 - len(head))
+                if not part:
+                    return False
+                head += part
+    except OSError:
+        return False
+    return head[3] == 4  # frame type SETTINGS
 
 
 def rerun_binary() -> str:
@@ -74,7 +98,7 @@ def start_server(m: RerunMode, timeout_s: float = 15.0) -> subprocess.Popen:
         if proc.poll() is not None:
             text = Path(log.name).read_text(errors="replace")
             tail = "\n".join(line for line in text.splitlines()[-5:] if line.strip())
-            raise RuntimeError(f"the Rerun server exited (rc {proc.returncode}); is port "
+            raise TelemetryError(f"the Rerun server exited (rc {proc.returncode}); is port "
                                f"{m.port} or {m.web_port} taken? Log {log.name}:\n{tail}")
         if listening(near, m.port, 0.1) and listening(near, m.web_port, 0.1):
             proc.log_path = Path(log.name)  # type: ignore[attr-defined]  # removed on stop
@@ -82,6 +106,6 @@ def start_server(m: RerunMode, timeout_s: float = 15.0) -> subprocess.Popen:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGTERM)
     proc.wait(timeout=5)
-    raise RuntimeError(f"the Rerun server did not listen on {m.host}:{m.port} within "
+    raise TelemetryError(f"the Rerun server did not listen on {m.host}:{m.port} within "
                        f"{timeout_s:g} s (log {log.name})")
 

@@ -288,3 +288,17 @@ def test_an_fdm_still_held_or_of_changed_files_is_not_recycled(monkeypatch, tmp_
     os.utime(xml, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
     JSBSimPlant(root=tmp_path)
     assert len(loads) == 4
+
+
+def test_the_recycling_pool_is_bounded(monkeypatch, tmp_path):
+    """At most a few aircraft/dt combinations keep released FDMs: flying many others (here 6
+    values of dt) does not keep an FDM per combination alive."""
+    from asv_jsbsim.plants.jsbsim import fdm as fdm_module
+
+    _count_loads(monkeypatch)
+    monkeypatch.setattr(fdm_module, "_FRESH", {})
+    for k in range(6):
+        JSBSimPlant(h=(k + 1) * 1e-3, dt=1e-3 * (k + 1))
+    assert len(fdm_module._POOL) == fdm_module._POOL_KEYS
+    assert sum(len(v) for v in fdm_module._POOL.values()) <= fdm_module._POOL_KEYS
+    assert set(fdm_module._FRESH) == set(fdm_module._POOL)

@@ -237,6 +237,7 @@ _POOL: dict[tuple, list[tuple[jsbsim.FGFDMExec, list | None]]] = {}
 #: key → (names, values) of the writable properties of a freshly loaded FDM
 _FRESH: dict[tuple, tuple[list[str], list[float]]] = {}
 _POOL_SIZE = 2  # per key: a study needs one per process
+_POOL_KEYS = 4  # aircraft/dt/planet combinations kept (the least recently released go first)
 
 
 def fdm_key(dt: float, *, root: Path | None = None, flat_earth: bool = False,
@@ -256,12 +257,12 @@ def acquire_fdm(dt: float = 1e-3, *, root: Path | None = None, flat_earth: bool 
     bit-identical to flights on a new load, tested; a Monte Carlo run saves the load, ~5 ms).
     Returns (fdm, token); give both to :func:`release_fdm` when done with the FDM."""
     key = fdm_key(dt, root=root, flat_earth=flat_earth, name=name)
-    pool = _POOL.get(key, [])
-    while pool:
+    pool, fresh = _POOL.get(key, []), _FRESH.get(key)
+    while pool and fresh:
         fdm, nodes = pool.pop()
         if sys.getrefcount(fdm) > 2:  # held elsewhere (here: this frame and the call's arg)
             continue
-        names, values = _FRESH[key]
+        names, values = fresh
         fdm.reset_to_initial_conditions(0)
         if nodes is None:
             pm = fdm.get_property_manager()
@@ -281,9 +282,14 @@ def release_fdm(fdm: jsbsim.FGFDMExec, token: tuple) -> None:
     """Offer ``fdm`` (from :func:`acquire_fdm`, with its ``token``) for recycling; its holder
     must not use it afterwards."""
     key, nodes = token
-    pool = _POOL.setdefault(key, [])
+    pool = _POOL.pop(key, [])
+    _POOL[key] = pool  # the most recently released last
     if len(pool) < _POOL_SIZE:
         pool.append((fdm, nodes))
+    while len(_POOL) > _POOL_KEYS:
+        old = next(iter(_POOL))
+        del _POOL[old]
+        _FRESH.pop(old, None)
 
 
 def set_cruise_ic(

@@ -260,6 +260,27 @@ def test_a_released_fdm_is_recycled_and_flies_the_same_bits(monkeypatch, loop):
     assert fresh.metrics.to_dict() == again.metrics.to_dict()
 
 
+def test_a_recycled_flat_earth_fdm_flies_the_same_bits(monkeypatch):
+    """The same for the flat-like planet (loaded from a temporary copy that is gone when the FDM
+    is recycled), with an ablation switch set after the trim on the flight in between."""
+    from asv_jsbsim.control.controllers import LADRCPPC
+    from asv_jsbsim.sim.commands import Step
+    from asv_jsbsim.sim.loop import simulate
+
+    loads = _count_loads(monkeypatch)
+
+    def run(**kw):
+        p = JSBSimPlant(flat_earth=True, **kw)
+        return simulate(p, LADRCPPC(b0=p.b0), Step(amplitude_deg=1.0), 0.5).channels
+
+    a = run()
+    run(ablation_after_trim={"asv/ablation/cancel-lift": 1.0})
+    b = run()
+    assert len(loads) == 1
+    for name in a:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+
+
 def test_an_fdm_still_held_or_of_changed_files_is_not_recycled(monkeypatch, tmp_path):
     """Recycling never hands out an FDM somebody still references, and a changed aircraft file
     (size or modification time) means a new load."""

@@ -99,7 +99,7 @@ def start_server(m: RerunMode, timeout_s: float = 15.0) -> subprocess.Popen:
             text = Path(log.name).read_text(errors="replace")
             tail = "\n".join(line for line in text.splitlines()[-5:] if line.strip())
             raise TelemetryError(f"the Rerun server exited (rc {proc.returncode}); is port "
-                               f"{m.port} or {m.web_port} taken? Log {log.name}:\n{tail}")
+                                 f"{m.port} or {m.web_port} taken? Log {log.name}:\n{tail}")
         if listening(near, m.port, 0.1) and listening(near, m.web_port, 0.1):
             proc.log_path = Path(log.name)  # type: ignore[attr-defined]  # removed on stop
             return proc
@@ -107,5 +107,5 @@ def start_server(m: RerunMode, timeout_s: float = 15.0) -> subprocess.Popen:
     os.killpg(proc.pid, signal.SIGTERM)
     proc.wait(timeout=5)
     raise TelemetryError(f"the Rerun server did not listen on {m.host}:{m.port} within "
-                       f"{timeout_s:g} s (log {log.name})")
+                         f"{timeout_s:g} s (log {log.name})")
 

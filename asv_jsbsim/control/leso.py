@@ -111,8 +111,9 @@ class LESO:
         z1, z2, z3 = self.z1, self.z2, self.z3
         if self.discretisation == "zoh":
             # predict with the exact chain, then correct with the newest measurement
-            p1 = z1 + h * z2 + 0.5 * h * h * (z3 + bu)
-            p2 = z2 + h * (z3 + bu)
+            w = z3 + bu
+            p1 = z1 + h * z2 + 0.5 * h * h * w
+            p2 = z2 + h * w
             err = y - p1
             l1, l2, l3 = self.gains
             self.z1, self.z2, self.z3 = p1 + l1 * err, p2 + l2 * err, z3 + l3 * err

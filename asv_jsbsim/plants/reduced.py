@@ -130,11 +130,18 @@ class ReducedPitchModel:
         self._k_true = self.K * p["rho_scale"] / p["jz_scale"]
         self._b_true = self._k_true * self.vehicle.m_delta * p["m_delta_scale"]
         v = self.vehicle  # the perturbed coefficients of eq. (2): the same products, done once
-        self._cm = (v.m0 * p["m0_scale"], v.m_alpha * p["m_alpha_scale"],
-                    v.m_alpha2 * p["m_alpha2_scale"])
+        self._cm = c0, c1, c2 = (v.m0 * p["m0_scale"], v.m_alpha * p["m_alpha_scale"],
+                                 v.m_alpha2 * p["m_alpha2_scale"])
+        # ẍ1 = f(x1) + b(δ_op + δ) as P0 + x1 (P1 + P2 x1) + b δ: eq. (4) expanded about
+        # α = s + x1 (s = α_op + α_gust) once per perturbation, not per RK4 stage
+        k, s = self._k_true, self.alpha_op + self._gust_deg
+        self._poly = (k * (c0 + c1 * s + c2 * s * s) + p["qdot_disturbance_deg_s2"]
+                      + self._b_true * self.delta_op, k * (c1 + 2.0 * c2 * s), k * c2)
 
     def step(self, u) -> Sample:
-        u = self._per_run(u) if type(u) is not float else u
+        if type(u) is not float and not (type(u) is np.ndarray and u.shape == (self.n_runs,)
+                                         and u.dtype == np.float64):
+            u = self._per_run(u)  # (the command is only read: no copy of a fitting array)
         dt = self.h / self.substeps
         applied = 0.0 if self.n_runs == 1 else np.zeros(self.n_runs)
         for _ in range(self.substeps):
@@ -200,14 +207,22 @@ class ReducedPitchModel:
         return self._b_true
 
     def _accel(self, x1, delta):
-        return self.total_disturbance_true(x1) + self.b_true() * (self.delta_op + delta)
+        """ẍ1 = f(x1) + b(δ_op + δ) (eqs. 3–4, true coefficients)."""
+        p0, p1, p2 = self._poly
+        return p0 + x1 * (p1 + p2 * x1) + self._b_true * delta
 
     def _rk4(self, dt: float) -> None:
-        x1, x2, d = self.x1, self.x2, self.delta
-        k1x, k1v = x2, self._accel(x1, d)
-        k2x, k2v = x2 + 0.5 * dt * k1v, self._accel(x1 + 0.5 * dt * k1x, d)
-        k3x, k3v = x2 + 0.5 * dt * k2v, self._accel(x1 + 0.5 * dt * k2x, d)
-        k4x, k4v = x2 + dt * k3v, self._accel(x1 + dt * k3x, d)
+        x1, x2 = self.x1, self.x2
+        p1, p2 = self._poly[1], self._poly[2]
+        c = self._poly[0] + self._b_true * self.delta  # δ holds over the step
+        h2 = 0.5 * dt
+        k1x, k1v = x2, c + x1 * (p1 + p2 * x1)
+        y = x1 + h2 * k1x
+        k2x, k2v = x2 + h2 * k1v, c + y * (p1 + p2 * y)
+        y = x1 + h2 * k2x
+        k3x, k3v = x2 + h2 * k2v, c + y * (p1 + p2 * y)
+        y = x1 + dt * k3x
+        k4x, k4v = x2 + dt * k3v, c + y * (p1 + p2 * y)
         self.x1 = x1 + dt / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x)
         self.x2 = x2 + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
 

@@ -323,3 +323,25 @@ def test_the_recycling_pool_is_bounded(monkeypatch, tmp_path):
     assert len(fdm_module._POOL) == fdm_module._POOL_KEYS
     assert sum(len(v) for v in fdm_module._POOL.values()) <= fdm_module._POOL_KEYS
     assert set(fdm_module._FRESH) == set(fdm_module._POOL)
+
+
+def test_a_failed_reset_leaves_a_plant_that_the_next_reset_rebuilds(monkeypatch):
+    """A trim that fails after the plant released its FDM: the error reaches the caller, and
+    the next reset builds and trims a working FDM again."""
+    from asv_jsbsim.errors import TrimError
+    from asv_jsbsim.plants.jsbsim import plant as plant_module
+
+    p = JSBSimPlant()
+    for _ in range(5):
+        p.fdm.run()  # moved outside the plant: the next reset rebuilds
+    real = plant_module.trim
+
+    def fail_once(fdm):
+        monkeypatch.setattr(plant_module, "trim", real)
+        raise TrimError("trim failed (test)")
+
+    monkeypatch.setattr(plant_module, "trim", fail_once)
+    with pytest.raises(TrimError):
+        p.reset()
+    s = p.reset()
+    assert s.theta == 0.0 and p.step(0.1).t == pytest.approx(p.h)

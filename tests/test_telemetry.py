@@ -487,6 +487,26 @@ def test_connect_to_something_that_is_not_rerun_falls_back_to_save(tmp_path, cap
     assert "/pitch/theta/ladrc" in entities(tmp_path / "c.rrd")
 
 
+def test_a_tls_viewer_url_is_not_probed_with_plain_http2(monkeypatch, tmp_path):
+    """rerun+https:// speaks TLS first: the plain HTTP/2 probe would fail on a real viewer, so
+    it is not used for it (the stream is opened as asked)."""
+    import asv_jsbsim.output.telemetry.recorder as recorder
+
+    def fail(*a, **k):
+        raise AssertionError("probed")
+
+    opened = []
+    monkeypatch.setattr(recorder, "speaks_grpc", fail)
+    monkeypatch.setattr(recorder, "listening", lambda host, port: True)
+    monkeypatch.setattr(recorder.rr.RecordingStream, "connect_grpc",
+                        lambda self, url, **kw: opened.append(url))
+    url = "rerun+https://viewer.example:9876/proxy"
+    tel = Telemetry(parse_rerun_mode(f"connect={url}"), recording_name="tls",
+                    default_path=tmp_path)
+    assert opened == [url] and tel.path is None  # streaming as asked, no file fallback
+    tel.rec = None
+
+
 def test_serve_on_a_port_taken_by_another_program_is_a_clear_error(tmp_path):
     from asv_jsbsim.errors import TelemetryError
 

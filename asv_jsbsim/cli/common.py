@@ -158,6 +158,17 @@ def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: b
                      realtime=realtime, layout=layout, **extra)
 
 
+def close_after_failure(tel) -> None:
+    """Close a command's recording while the command fails (``Telemetry.close(failed=True)``);
+    a problem closing it is a warning, so that the command's own error is the one reported."""
+    if tel is None:
+        return
+    try:
+        tel.close(failed=True)
+    except Exception as err:
+        log.warning(f"could not finish the recording: {type(err).__name__}: {err}")
+
+
 def check_file_target(path: Path, what: str, *, overwrite: bool | None = None) -> None:
     """A file the user named for writing: its folder must be creatable and writable; with
     ``overwrite`` given, an existing file is refused unless it is true."""

@@ -26,6 +26,7 @@ from .common import (
     add_loop_flag,
     add_out_flags,
     add_telemetry_flags,
+    close_after_failure,
     log,
     make_telemetry,
     progress_printer,
@@ -151,7 +152,7 @@ def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str]
             what = "nominal" if tags["run"] < 0 else f"run{tags['run']:05d} ({tags['selection']})"
             tel.log_result(res, f"{tags['controller']}/{what}")
     except BaseException:
-        tel.close(failed=True)
+        close_after_failure(tel)
         raise
     path = tel.close()
     return str(path) if path else None

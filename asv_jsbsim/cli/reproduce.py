@@ -16,6 +16,7 @@ from .common import (
     add_out_flags,
     add_telemetry_flags,
     add_timeseries_flag,
+    close_after_failure,
     log,
     make_telemetry,
     with_loop,
@@ -57,8 +58,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                                timeseries=args.timeseries, cases=cases,
                                leso_order=args.leso_order)
         except BaseException:
-            if tel:
-                tel.close(failed=True)
+            close_after_failure(tel)
             raise
         rrd = tel.close() if tel else None
     print(print_tables(report, plants))

@@ -19,6 +19,7 @@ from .common import (
     add_out_flags,
     add_telemetry_flags,
     add_timeseries_flag,
+    close_after_failure,
     log,
     make_telemetry,
     progress_printer,
@@ -61,8 +62,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         try:
             res = run_scenario(sc, plant, names, observers=observers, progress=prog)
         except BaseException:
-            if tel:
-                tel.close(failed=True)
+            close_after_failure(tel)
             raise
         rrd = tel.close() if tel else None
         written = [out / "metrics.json"]

@@ -17,6 +17,7 @@ from .common import (
     GLOBAL_FLAGS,
     add_out_flags,
     add_telemetry_flags,
+    close_after_failure,
     log,
     make_telemetry,
     scenario_and_controllers,
@@ -89,8 +90,7 @@ def cmd_stock(args: argparse.Namespace) -> int:
                             controllers=names, loop=args.loop, observers=observers,
                             source=args.source)
         except BaseException:
-            if tel:
-                tel.close(failed=True)
+            close_after_failure(tel)
             raise
         rrd = tel.close() if tel else None
         first = next(iter(res.results.values()))

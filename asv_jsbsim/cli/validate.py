@@ -23,6 +23,7 @@ from .common import (
     add_loop_flag,
     add_out_flags,
     add_telemetry_flags,
+    close_after_failure,
     log,
     make_telemetry,
     with_loop,
@@ -107,8 +108,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
                               sweep=not args.no_sweep, observers=observers if tel else None,
                               progress=log.info)
         except BaseException:
-            if tel:
-                tel.close(failed=True)
+            close_after_failure(tel)
             raise
         rrd = tel.close() if tel else None
     print(ablation_table(report["scenarios"]))

@@ -216,9 +216,11 @@ def load_vehicle(
     return _load_vehicle(folder, name, root, reset, file_versions(folder))
 
 
-def file_versions(folder: Path) -> tuple:
-    """(path, mtime, size) of the aircraft's XML files: what a cache of it is keyed on."""
-    files = sorted([*folder.glob("*.xml"), *folder.glob("Systems/*.xml")])
+def file_versions(folder: Path, *, recursive: bool = False) -> tuple:
+    """(path, mtime, size) of the aircraft's XML files (``folder/*.xml`` and ``Systems/*.xml``,
+    or every XML file below ``folder``): what a cache of it is keyed on."""
+    files = sorted(folder.rglob("*.xml") if recursive else
+                   [*folder.glob("*.xml"), *folder.glob("Systems/*.xml")])
     return tuple((str(f), st.st_mtime_ns, st.st_size) for f in files for st in [f.stat()])
 
 

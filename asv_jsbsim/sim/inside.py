@@ -137,7 +137,8 @@ def simulate_inside(plant: Any, controller: Any, command: Any, duration_s: float
     fly = _Recorder(plant, controller, result, n, m, observers, chunk, s0) if (
         record or observers) else None
     status = (fly.run(progress) if fly else _run_bare(plant, n, m, chunk, progress))
-    return _finish(plant, controller, result, n, status, envelope, progress)
+    return _finish(plant, controller, result, n, status, envelope, progress,
+                   recorded=fly is not None)
 
 
 def _run_bare(plant, n: int, m: int, chunk: int, progress) -> RunStatus:
@@ -224,7 +225,7 @@ def _index(t_abs: float, t0: float, h: float) -> int:
 
 
 def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
-            envelope: Envelope, progress) -> RunResult:
+            envelope: Envelope, progress, *, recorded: bool) -> RunResult:
     P = _props()
     v = lambda name: plant.node(name).get_double_value()  # noqa: E731
     h, t0 = plant.h, v(P.t0)
@@ -270,7 +271,7 @@ def _finish(plant, controller, result: RunResult, n: int, status: RunStatus,
               "yield_samples": round(val["yields"])} if controller.has_funnel else {}
     result.metrics = acc.result(**counts)
     result.status = [status]
-    if not result.channels:  # nothing recorded: the samples flown, as the Python loop says
+    if not recorded:  # the samples flown, as the Python loop says (recorded: those stored)
         result.n_done = done
     if progress is not None:
         progress(n, n)

@@ -205,7 +205,10 @@ class MetricAccumulator:
         """Count consecutive samples inside the tolerance; set CT at the 10th (in place)."""
         run_len = np.where(inside, run_len + 1, 0) if active is None else np.where(
             active, np.where(inside, run_len + 1, 0), run_len)
-        hit = (run_len == CT_HOLD_SAMPLES) & np.isnan(ct)
+        hit = run_len == CT_HOLD_SAMPLES
+        if not np.any(hit):  # most samples: no hold completes
+            return run_len
+        hit &= np.isnan(ct)
         if active is not None:
             hit &= active
         if np.any(hit):

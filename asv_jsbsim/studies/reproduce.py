@@ -79,6 +79,11 @@ def sensitivity(sc: Scenario, controllers: Sequence[str] = ("ladrc", "ladrc_ppc"
             "note": "K = q̄SL/Jz is varied through Jz (K_factor = 1/jz_scale)", "rows": rows}
 
 
+def _quotient(a: float | None, b: float | None, digits: int) -> str:
+    """a / b, or — when either is missing (a run with no sample in the envelope) or b is 0."""
+    return "—" if a is None or not b else f"{a / b:.{digits}f}"
+
+
 def _sensitivity_md(sens: dict) -> str:
     lines = ["| horizon [s] | K/K0 | command [deg] | LADRC CT | PPC CT | CT ratio | LADRC AV | "
              "PPC AV | AV ratio | ACC ratio PPC/LADRC |", "|" + "---|" * 10]
@@ -88,7 +93,8 @@ def _sensitivity_md(sens: dict) -> str:
         lines.append(
             f"| {r['horizon_s']:g} | {r['K_factor']:g} | {r['command_deg']:g} | {fmt(a['ct_s'])}"
             f" | {fmt(b['ct_s'])} | {ctr} | {fmt(a['av_deg'])} | {fmt(b['av_deg'])} | "
-            f"{a['av_deg'] / b['av_deg']:.2f} | {b['acc_deg2_s'] / a['acc_deg2_s']:.3f} |")
+            f"{_quotient(a['av_deg'], b['av_deg'], 2)} | "
+            f"{_quotient(b['acc_deg2_s'], a['acc_deg2_s'], 3)} |")
     return "\n".join(lines)
 
 
@@ -171,7 +177,7 @@ def reproduce(plants: Sequence[str], out_dir: Path, *, telemetry=None,
                                         sc.sample_period_s, True):
                 md += [f"### {title}", "", table, ""]
             for name, m in metrics.items():
-                if "max_e_over_rho" in m:
+                if m.get("max_e_over_rho") is not None:
                     md.append(f"- {plant} {name}: max |e1|/ρ = {m['max_e_over_rho']:.3f}, "
                               f"funnel violated {m['funnel_violation_time_s']:.3f} s, "
                               f"λ clamped in {m['lambda_clamp_samples']} samples")

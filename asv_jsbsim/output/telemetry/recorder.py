@@ -158,7 +158,7 @@ class Telemetry:
                 self._save(None, f"no Rerun viewer is listening at {m.url} "
                                  "(start one with `rerun`)")
                 return
-            if not speaks_grpc(host, port):
+            if u.scheme == "rerun+http" and not speaks_grpc(host, port):  # (TLS: not probed)
                 self._save(None, f"what listens at {m.url} does not answer as a Rerun viewer "
                                  "(no gRPC)")
                 return

@@ -162,7 +162,10 @@ class JSBSimPlant:
         return self._sample(self._pos_prev - self.delta_op)
 
     def _release(self) -> None:
-        """Give the current FDM back for recycling (:func:`.fdm.acquire_fdm`)."""
+        """Give the current FDM back for recycling (:func:`.fdm.acquire_fdm`). Property nodes
+        taken from it (``props``, :meth:`node`) must not be used afterwards: another plant may
+        fly it. Until a reset succeeds, the plant has no FDM (the next reset builds one)."""
+        self._fresh = False
         if self._lease is not None:
             self.fdm = self.props = self.r = self.cmd = self._get = None
             self._cmd_set = self._run = self._pos_get = self._theta = self._q = None

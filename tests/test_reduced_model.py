@@ -280,3 +280,16 @@ def test_a_single_run_is_plain_floats_and_equals_its_batch_column(stub_vehicle, 
                      (s1.u_applied, sn.u_applied), (s1.extras["f_true"], sn.extras["f_true"])):
             assert type(a) is float and a == b[1], k
     assert abs(s1.extras["elevator_deg"]) <= 1.0
+
+
+def test_a_single_run_stays_on_floats_whatever_the_command_type(stub_vehicle, case1_condition):
+    """One run is flown on Python floats (the fast path); a command given as a length-1 array
+    or a NumPy scalar does not turn the state into arrays."""
+    import numpy as np
+
+    from asv_jsbsim.plants.reduced import ReducedPitchModel
+
+    for u in (np.array([0.2]), np.float64(0.2), 0.2):
+        p = ReducedPitchModel(stub_vehicle, case1_condition)
+        s = p.step(u)
+        assert type(s.theta) is float and type(p.x1) is float, type(u)

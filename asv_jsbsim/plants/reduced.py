@@ -139,9 +139,9 @@ class ReducedPitchModel:
                       + self._b_true * self.delta_op, k * (c1 + 2.0 * c2 * s), k * c2)
 
     def step(self, u) -> Sample:
-        if type(u) is not float and not (type(u) is np.ndarray and u.shape == (self.n_runs,)
-                                         and u.dtype == np.float64):
-            u = self._per_run(u)  # (the command is only read: no copy of a fitting array)
+        if type(u) is not float and not (self.n_runs > 1 and type(u) is np.ndarray
+                                         and u.shape == (self.n_runs,) and u.dtype == np.float64):
+            u = self._per_run(u)  # (the command is only read: a batch's array is not copied)
         dt = self.h / self.substeps
         applied = 0.0 if self.n_runs == 1 else np.zeros(self.n_runs)
         for _ in range(self.substeps):

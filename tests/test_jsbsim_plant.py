@@ -262,7 +262,8 @@ def test_a_released_fdm_is_recycled_and_flies_the_same_bits(monkeypatch, loop):
 
 def test_a_recycled_flat_earth_fdm_flies_the_same_bits(monkeypatch):
     """The same for the flat-like planet (loaded from a temporary copy that is gone when the FDM
-    is recycled), with an ablation switch set after the trim on the flight in between."""
+    is recycled), after a flight with an ablation switch set after the trim and one with other
+    rotational integrators (a choice JSBSim's own reset keeps: the restore undoes it)."""
     from asv_jsbsim.control.controllers import LADRCPPC
     from asv_jsbsim.sim.commands import Step
     from asv_jsbsim.sim.loop import simulate
@@ -275,6 +276,7 @@ def test_a_recycled_flat_earth_fdm_flies_the_same_bits(monkeypatch):
 
     a = run()
     run(ablation_after_trim={"asv/ablation/cancel-lift": 1.0})
+    run(integrators=(2, 2))  # JSBSim's reset keeps the integrator choice: the restore does not
     b = run()
     assert len(loads) == 1
     for name in a:

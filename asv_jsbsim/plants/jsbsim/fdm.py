@@ -272,8 +272,10 @@ def acquire_fdm(dt: float = 1e-3, *, root: Path | None = None, flat_earth: bool 
                 name: str = "asv") -> tuple[jsbsim.FGFDMExec, tuple]:
     """:func:`create_fdm`, or an FDM released with the same :func:`fdm_key` and held by
     nobody else, brought back to the state of a fresh load: ``reset_to_initial_conditions``
-    and every writable property set back to its value after loading (flights on it are
-    bit-identical to flights on a new load, tested; a Monte Carlo run saves the load, ~5 ms).
+    (JSBSim's models, integrator choices and the systems' declared properties) and then every
+    writable property that still differs from its value after loading (for the shipped
+    aircraft none does that matters: insurance for other aircraft). Flights on it are
+    bit-identical to flights on a new load (tested); a Monte Carlo run saves the load, ~5 ms.
     Properties created after the load and write-only ones are not restored.
     Returns (fdm, token); give both to :func:`release_fdm` when done with the FDM."""
     key = fdm_key(dt, root=root, flat_earth=flat_earth, name=name)

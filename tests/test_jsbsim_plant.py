@@ -217,7 +217,7 @@ def test_the_plant_flies_the_aircraft_it_names(tmp_path):
 
 def _count_loads(monkeypatch) -> list:
     """Record every aircraft load of acquire_fdm (a recycled FDM is not loaded)."""
-    from asv_jsbsim.plants.jsbsim import fdm as fdm_module
+    from asv_jsbsim.plants.jsbsim import recycle as fdm_module
 
     loads: list = []
     real = fdm_module.create_fdm
@@ -316,7 +316,7 @@ def test_an_fdm_still_held_or_of_changed_files_is_not_recycled(monkeypatch, tmp_
 def test_the_recycling_pool_is_bounded(monkeypatch, tmp_path):
     """At most a few aircraft/dt combinations keep released FDMs: flying many others (here 6
     values of dt) does not keep an FDM per combination alive."""
-    from asv_jsbsim.plants.jsbsim import fdm as fdm_module
+    from asv_jsbsim.plants.jsbsim import recycle as fdm_module
 
     _count_loads(monkeypatch)
     monkeypatch.setattr(fdm_module, "_FRESH", {})

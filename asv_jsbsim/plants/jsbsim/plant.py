@@ -24,7 +24,8 @@ from ...units import DEG, FT
 from ..base import PERTURBATIONS, Sample, check_perturbation
 from ..reduced import FlightCondition
 from ..vehicle import Vehicle, load_vehicle
-from .fdm import Properties, acquire_fdm, release_fdm, set_cruise_ic, trim
+from .fdm import Properties, set_cruise_ic, trim
+from .recycle import acquire_fdm, release_fdm
 
 __all__ = ["IDEAL_ACTUATOR", "PROPERTY_OF", "ROTATIONAL_INTEGRATORS", "JSBSimPlant"]
 
@@ -162,7 +163,7 @@ class JSBSimPlant:
         return self._sample(self._pos_prev - self.delta_op)
 
     def _release(self) -> None:
-        """Give the current FDM back for recycling (:func:`.fdm.acquire_fdm`). Property nodes
+        """Give the current FDM back for recycling (:func:`.recycle.acquire_fdm`). Property nodes
         taken from it (``props``, :meth:`node`) must not be used afterwards: another plant may
         fly it. Until a reset succeeds, the plant has no FDM (the next reset builds one)."""
         self._fresh = False

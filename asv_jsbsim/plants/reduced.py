@@ -129,14 +129,15 @@ class ReducedPitchModel:
             np.degrees(np.arctan2(p["gust_vertical_mps"], self.condition.speed_mps)))
         self._k_true = self.K * p["rho_scale"] / p["jz_scale"]
         self._b_true = self._k_true * self.vehicle.m_delta * p["m_delta_scale"]
-        v = self.vehicle  # the perturbed coefficients of eq. (2): the same products, done once
-        self._cm = c0, c1, c2 = (v.m0 * p["m0_scale"], v.m_alpha * p["m_alpha_scale"],
-                                 v.m_alpha2 * p["m_alpha2_scale"])
-        # ẍ1 = f(x1) + b(δ_op + δ) as P0 + x1 (P1 + P2 x1) + b δ: eq. (4) expanded about
-        # α = s + x1 (s = α_op + α_gust) once per perturbation, not per RK4 stage
+        v = self.vehicle  # the perturbed coefficients of eq. (2)
+        c0, c1, c2 = (v.m0 * p["m0_scale"], v.m_alpha * p["m_alpha_scale"],
+                      v.m_alpha2 * p["m_alpha2_scale"])
+        # f of eq. (4) as P0 + x1 (P1 + P2 x1): expanded about α = s + x1 (s = α_op + α_gust)
+        # once per perturbation, not per RK4 stage; ẍ1 = f + b(δ_op + δ)
         k, s = self._k_true, self.alpha_op + self._gust_deg
-        self._poly = (k * (c0 + c1 * s + c2 * s * s) + p["qdot_disturbance_deg_s2"]
-                      + self._b_true * self.delta_op, k * (c1 + 2.0 * c2 * s), k * c2)
+        self._poly = (k * (c0 + c1 * s + c2 * s * s) + p["qdot_disturbance_deg_s2"],
+                      k * (c1 + 2.0 * c2 * s), k * c2)
+        self._accel0 = self._poly[0] + self._b_true * self.delta_op  # ẍ1 at x1 = δ = 0
 
     def step(self, u) -> Sample:
         if type(u) is not float and not (self.n_runs > 1 and type(u) is np.ndarray
@@ -199,22 +200,21 @@ class ReducedPitchModel:
 
     def total_disturbance_true(self, x1):
         """f of eq. (4) with the true (perturbed) coefficients, deg/s²."""
-        c0, c1, c2 = self._cm
-        a = self.alpha(x1)
-        return self._k_true * (c0 + c1 * a + c2 * a * a) + self.p["qdot_disturbance_deg_s2"]
+        p0, p1, p2 = self._poly
+        return p0 + x1 * (p1 + p2 * x1)
 
     def b_true(self):
         return self._b_true
 
     def _accel(self, x1, delta):
         """ẍ1 = f(x1) + b(δ_op + δ) (eqs. 3–4, true coefficients)."""
-        p0, p1, p2 = self._poly
-        return p0 + x1 * (p1 + p2 * x1) + self._b_true * delta
+        _, p1, p2 = self._poly
+        return self._accel0 + x1 * (p1 + p2 * x1) + self._b_true * delta
 
     def _rk4(self, dt: float) -> None:
         x1, x2 = self.x1, self.x2
-        p1, p2 = self._poly[1], self._poly[2]
-        c = self._poly[0] + self._b_true * self.delta  # δ holds over the step
+        _, p1, p2 = self._poly
+        c = self._accel0 + self._b_true * self.delta  # δ holds over the step
         h2 = 0.5 * dt
         k1x, k1v = x2, c + x1 * (p1 + p2 * x1)
         y = x1 + h2 * k1x

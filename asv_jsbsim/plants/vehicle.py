@@ -12,6 +12,7 @@ import functools
 import math
 import os
 import re
+import stat
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -170,7 +171,7 @@ def load_reset(
         st = path.stat()
     except OSError:
         st = None
-    if st is None or not path.is_file():
+    if st is None or not stat.S_ISREG(st.st_mode):
         raise VehicleDataError(f"reset file not found: {path}")
     return _load_reset(path, reset, st.st_mtime_ns, st.st_size)
 

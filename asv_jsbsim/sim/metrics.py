@@ -92,20 +92,20 @@ class Metrics:
         SD and max |e1|/ρ None for a run with no sample inside the envelope)."""
         def pick(x, cast=float):
             return None if x is None else cast(np.asarray(x).reshape(-1)[i])
-        def time(x):  # NaN: None
+        def real(x):  # NaN: None
             t = pick(x)
             return None if t is None or math.isnan(t) else t
 
         return Metrics(
-            ct_s=time(self.ct_s), ct_loose_s=time(self.ct_loose_s), settle_s=time(self.settle_s),
-            av_deg=time(self.av_deg), sd_deg=time(self.sd_deg),
-            acc_deg2_s=pick(self.acc_deg2_s), max_e_over_rho=time(self.max_e_over_rho),
+            ct_s=real(self.ct_s), ct_loose_s=real(self.ct_loose_s), settle_s=real(self.settle_s),
+            av_deg=real(self.av_deg), sd_deg=real(self.sd_deg),
+            acc_deg2_s=pick(self.acc_deg2_s), max_e_over_rho=real(self.max_e_over_rho),
             funnel_violation_samples=pick(self.funnel_violation_samples, int),
             clamp_samples=pick(self.clamp_samples, int),
             yield_samples=pick(self.yield_samples, int), h=self.h,
-            settle_1e4_s=time(self.settle_1e4_s), settle_1e6_s=time(self.settle_1e6_s),
-            last_out_1e3_s=time(self.last_out_1e3_s), last_out_1e4_s=time(self.last_out_1e4_s),
-            last_out_1e6_s=time(self.last_out_1e6_s))
+            settle_1e4_s=real(self.settle_1e4_s), settle_1e6_s=real(self.settle_1e6_s),
+            last_out_1e3_s=real(self.last_out_1e3_s), last_out_1e4_s=real(self.last_out_1e4_s),
+            last_out_1e6_s=real(self.last_out_1e6_s))
 
     def settle_at(self, tol: float):
         """(settling time, last sample outside) at one of :data:`SETTLE_TOLERANCES_DEG`."""

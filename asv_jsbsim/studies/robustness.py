@@ -80,14 +80,13 @@ def _with(sc: Scenario, **changes) -> Scenario:
     return parse_scenario({**sc.model_dump(), **changes}, f"{sc.name} (robustness study)")
 
 
-def _mean(x) -> float | None:  # None: no run had a sample inside the envelope
+def _over_runs(reduce, x) -> float | None:  # None: no run had a sample inside the envelope
     x = np.asarray(x, float)
-    return float(np.nanmean(x)) if np.any(~np.isnan(x)) else None
+    return float(reduce(x)) if np.any(~np.isnan(x)) else None
 
 
-def _max(x) -> float | None:
-    x = np.asarray(x, float)
-    return float(np.nanmax(x)) if np.any(~np.isnan(x)) else None
+def _mean(x) -> float | None:
+    return _over_runs(np.nanmean, x)
 
 
 def run_case(sc: Scenario, case: SensorCase, controller: str, *, runs: int = 8,
@@ -123,7 +122,7 @@ def run_case(sc: Scenario, case: SensorCase, controller: str, *, runs: int = 8,
         "max_e_over_rho": None, "clamp_samples": None, "yield_samples": None,
     }
     if m.max_e_over_rho is not None:
-        row["max_e_over_rho"] = _max(m.max_e_over_rho)
+        row["max_e_over_rho"] = _over_runs(np.nanmax, m.max_e_over_rho)
         row["clamp_samples"] = int(np.max(m.clamp_samples))
         yields = getattr(m, "yield_samples", None)
         row["yield_samples"] = None if yields is None else int(np.max(yields))

@@ -335,12 +335,11 @@ class Telemetry:
         is removed (nothing was flown), one that does is kept, and that is said."""
         if self.rec is None:
             return None
-        empty = not any(log.seen for log in self._runs.values()) and not self._summary
-        if failed and empty and self._writing is not None:
+        if failed and self._writing is not None and not self._summary and not any(
+                log.seen for log in self._runs.values()):  # a file holding no flight
             self.rec.disconnect()
             self._writing.unlink(missing_ok=True)
             self._writing = self.rec = None
-            self.stop_server()
             return None
         if failed and self.mode.kind == "save":
             say(f"the recording of the flights before the failure is kept: {self.path}")

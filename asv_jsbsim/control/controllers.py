@@ -227,8 +227,9 @@ class LADRCPPC(LADRC):
 
     def update(self, t: float, y, r, u_applied):
         z1, z2, z3 = self._estimate(y, u_applied)
-        if self.restart_on_step and (type(r) is not float or r != self._r_prev):
-            self._maybe_restart(t, r, z1)
+        if self.restart_on_step and (r != self._r_prev if type(r) is float
+                                     else bool(np.not_equal(r, self._r_prev).any())):
+            self._maybe_restart(t, r, z1)  # (NaN != NaN: a NaN command is judged there)
         else:
             self._restarts_in_a_row = 0
         self._r_prev = r

@@ -53,5 +53,5 @@ def clamp_normalised_error(lam, margin: float = DEFAULT_CLAMP_MARGIN):
         if lam < -hi:
             return -hi, True
         return float(lam), False
-    clipped = np.clip(lam, -hi, hi)
-    return clipped, np.abs(lam) > hi
+    clamped = np.abs(lam) > hi
+    return (np.clip(lam, -hi, hi) if clamped.any() else lam), clamped

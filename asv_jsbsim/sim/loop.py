@@ -302,6 +302,7 @@ def _batch(spec: _Loop, s: Sample) -> tuple[list[RunStatus], MetricAccumulator]:
     acc = MetricAccumulator(n_runs, h, funnel=controller.has_funnel)
     rec = result.channels
     diverged_at = np.full(n_runs, np.nan)
+    alive, everyone = np.ones(n_runs, dtype=bool), True  # runs inside the envelope so far
     reason = [""] * n_runs
     ev = 0
     for k in range(n):
@@ -314,22 +315,16 @@ def _batch(spec: _Loop, s: Sample) -> tuple[list[RunStatus], MetricAccumulator]:
         u = controller.update(float(tk), y, r, ua)
         tel = controller.telemetry()
         e = r_all[k] - s.theta
-        bad = ~((np.abs(s.theta) < envelope.max_abs_theta_deg)
-                & (np.abs(s.q) < envelope.max_abs_q_deg_s)
-                & (np.abs(s.alpha) < envelope.max_abs_alpha_deg))
-        if s.mach is not None:
-            (m_lo, m_hi), (h_lo, h_hi) = envelope.mach_range, envelope.altitude_range_m
-            bad |= ~((m_lo < s.mach) & (s.mach < m_hi) & (h_lo < s.altitude_m)
-                     & (s.altitude_m < h_hi))
-        if s.status is not None:
-            bad = np.ones(n_runs, dtype=bool)
-        # a run's indexes cover its samples inside the envelope (recorded all the same)
-        acc.add(e, u, tel.get("rho"), ~bad & np.isnan(diverged_at))
-        if np.any(bad):
-            new = bad & np.isnan(diverged_at)
+        bad = np.ones(n_runs, dtype=bool) if s.status is not None else _outside(envelope, s)
+        if bad is not None:
+            new = bad & alive
             for i in np.flatnonzero(new):
                 reason[i] = s.status or _violation(envelope, s, i)
             diverged_at = np.where(new, tk, diverged_at)
+            alive &= ~bad
+        # a run's indexes cover its samples inside the envelope (recorded all the same)
+        acc.add(e, u, tel.get("rho"), None if bad is None and everyone else alive)
+        everyone = everyone and bad is None
         if spec.record:
             row = {"command": r_all[k], "theta": s.theta, "error": e, "q": s.q,
                    "alpha": s.alpha, "u_cmd": u, "u_applied": s.u_applied, **tel, **s.extras}
@@ -346,11 +341,28 @@ def _batch(spec: _Loop, s: Sample) -> tuple[list[RunStatus], MetricAccumulator]:
                 o.on_chunk(result, k + 1 - chunk, k + 1)
         if spec.progress is not None and k % 1000 == 0:
             spec.progress(k, n)
-        if scalar and np.any(bad):
+        if scalar and bad is not None:
             break
         s = plant.step(u)
     return [OK if np.isnan(d) else RunStatus(float(d), why)
             for d, why in zip(diverged_at, reason, strict=True)], acc
+
+
+def _outside(envelope: Envelope, s: Sample):
+    """Where the batch sample ``s`` is outside the envelope (NaN is outside), or None if every
+    run is inside. Without Mach and altitude (the reduced model) the maxima are tested first
+    (NaN propagates through them), so the usual sample costs a few reductions."""
+    limits = ((s.theta, envelope.max_abs_theta_deg), (s.q, envelope.max_abs_q_deg_s),
+              (s.alpha, envelope.max_abs_alpha_deg))
+    if s.mach is None and all(np.max(np.abs(x)) < limit for x, limit in limits):
+        return None
+    ok = np.ones(np.shape(s.theta), dtype=bool)
+    for x, limit in limits:
+        ok &= np.abs(x) < limit
+    if s.mach is not None:
+        (m_lo, m_hi), (h_lo, h_hi) = envelope.mach_range, envelope.altitude_range_m
+        ok &= (m_lo < s.mach) & (s.mach < m_hi) & (h_lo < s.altitude_m) & (s.altitude_m < h_hi)
+    return None if ok.all() else ~ok
 
 
 def _violation(envelope: Envelope, s: Sample, i: int) -> str:

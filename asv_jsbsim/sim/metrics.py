@@ -145,39 +145,38 @@ class MetricAccumulator:
         self.h, self.funnel, self.n = h, funnel, 0
         z = np.zeros(n_runs)
         self.sum_abs, self.sum_sq, self.sum_u2 = z.copy(), z.copy(), z.copy()
-        self.run_len = np.zeros(n_runs, dtype=int)
-        self.ct = np.full(n_runs, np.nan)
-        self.run_len_loose = np.zeros(n_runs, dtype=int)
-        self.ct_loose = np.full(n_runs, np.nan)
+        self.ct, self.ct_loose = np.full(n_runs, np.nan), np.full(n_runs, np.nan)
         self.max_ratio, self.violations = z.copy(), np.zeros(n_runs, dtype=int)
         self.skipped = np.zeros(n_runs, dtype=int)  # samples of runs that had left the envelope
         self.last_out = np.full(n_runs, -1)  # last sample with |e1| > the loose tolerance
         self.last_out4 = np.full(n_runs, -1)  # ... > 1e-4 deg
         self.last_out6 = np.full(n_runs, -1)  # ... > 1e-6 deg
+        self._a, self._x = z.copy(), z.copy()  # work arrays
+        self._out = np.zeros(n_runs, dtype=bool)
 
     def add(self, e, u, rho=None, active=None) -> None:
         """Add sample k = self.n: tracking error e (deg), control u (deg), funnel ρ (deg).
 
         ``active`` (bool per run, default all): runs marked False (diverged) skip the sample,
-        so their indexes cover only the samples before they left the envelope.
+        so their indexes cover only the samples before they left the envelope; a run once
+        inactive stays so.
         """
         if active is not None and not np.all(active):
             self._add_masked(e, u, rho, np.asarray(active, bool))
             return
-        a = np.abs(e)
+        a, x, out = np.abs(e, out=self._a), self._x, self._out
         self.sum_abs += a
-        self.sum_sq += a * a
-        self.sum_u2 += np.asarray(u) * u
-        inside6 = a <= CT_TOLERANCE_DEG
-        self.run_len = self._convergence(inside6, self.run_len, self.ct)
-        inside = a <= CT_LOOSE_TOLERANCE_DEG
-        self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose)
-        self.last_out = np.where(inside, self.last_out, self.n)
-        self.last_out4 = np.where(a <= _TIGHT, self.last_out4, self.n)
-        self.last_out6 = np.where(inside6, self.last_out6, self.n)
+        self.sum_sq += np.multiply(a, a, out=x)
+        self.sum_u2 += np.multiply(u, u, out=x)
+        for last, tol in ((self.last_out, CT_LOOSE_TOLERANCE_DEG), (self.last_out4, _TIGHT),
+                          (self.last_out6, CT_TOLERANCE_DEG)):
+            np.logical_not(np.less_equal(a, tol, out=out), out=out)  # outside (NaN too)
+            np.copyto(last, self.n, where=out)
+        self._convergence(self.last_out, self.ct_loose)
+        self._convergence(self.last_out6, self.ct)
         if self.funnel and rho is not None:
-            ratio = a / rho
-            self.max_ratio = np.maximum(self.max_ratio, ratio)
+            ratio = np.divide(a, rho, out=x)
+            np.maximum(self.max_ratio, ratio, out=self.max_ratio)
             self.violations += ratio >= 1.0
         self.n += 1
 
@@ -187,13 +186,11 @@ class MetricAccumulator:
         self.sum_abs += a
         self.sum_sq += a * a
         self.sum_u2 += uu * uu
-        inside6 = a <= CT_TOLERANCE_DEG
-        self.run_len = self._convergence(inside6, self.run_len, self.ct, active)
-        inside = a <= CT_LOOSE_TOLERANCE_DEG
-        self.run_len_loose = self._convergence(inside, self.run_len_loose, self.ct_loose, active)
-        self.last_out = np.where(inside | ~active, self.last_out, self.n)
-        self.last_out4 = np.where((a <= _TIGHT) | ~active, self.last_out4, self.n)
-        self.last_out6 = np.where(inside6 | ~active, self.last_out6, self.n)
+        for last, tol in ((self.last_out, CT_LOOSE_TOLERANCE_DEG), (self.last_out4, _TIGHT),
+                          (self.last_out6, CT_TOLERANCE_DEG)):
+            np.copyto(last, self.n, where=~(a <= tol) & active)
+        self._convergence(self.last_out, self.ct_loose, active)
+        self._convergence(self.last_out6, self.ct, active)
         if self.funnel and rho is not None:
             ratio = np.where(active, a / rho, 0.0)
             self.max_ratio = np.maximum(self.max_ratio, ratio)
@@ -201,19 +198,17 @@ class MetricAccumulator:
         self.skipped += ~active
         self.n += 1
 
-    def _convergence(self, inside, run_len, ct, active=None):
-        """Count consecutive samples inside the tolerance; set CT at the 10th (in place)."""
-        run_len = np.where(inside, run_len + 1, 0) if active is None else np.where(
-            active, np.where(inside, run_len + 1, 0), run_len)
-        hit = run_len == CT_HOLD_SAMPLES
-        if not np.any(hit):  # most samples: no hold completes
-            return run_len
+    def _convergence(self, last_out, ct, active=None) -> None:
+        """Set CT (in place) where this sample completes CT_HOLD_SAMPLES samples inside the
+        tolerance, i.e. the last sample outside it was CT_HOLD_SAMPLES samples ago."""
+        hit = last_out == self.n - CT_HOLD_SAMPLES
+        if not hit.any():  # most samples: no hold completes
+            return
         hit &= np.isnan(ct)
         if active is not None:
             hit &= active
-        if np.any(hit):
+        if hit.any():
             ct[hit] = sample_time(self.n - CT_HOLD_SAMPLES + 1, self.h)
-        return run_len
 
     def result(self, clamp_samples=None, yield_samples=None) -> Metrics:
         """The indexes so far; the funnel counters come from the controller (λ clamps, yields)."""

@@ -231,3 +231,16 @@ def test_times_are_sample_indices_without_float_noise():
     m = metrics_from_trace(e, np.zeros_like(e), 1e-3).run(0)
     assert m.ct_s == 1.279 and m.settle_s == 1.279 and m.ct_loose_s == 1.279
     assert repr(m.to_dict()["settle_1e-6_s"]) == "1.279"
+
+
+def test_a_run_that_leaves_the_envelope_during_a_hold_gets_no_ct():
+    """Run 1 is inside both tolerances from sample 0 but leaves the envelope at sample 5,
+    before its 10-sample hold completes: no CT, however long the batch goes on; run 0 (the
+    same errors, always inside the envelope) converges at 0."""
+    acc = MetricAccumulator(2, 1e-3)
+    for k in range(40):
+        acc.add(np.zeros(2), np.zeros(2), active=np.array([True, k < 5]))
+    m = acc.result()
+    assert m.run(0).ct_s == 0.0 and m.run(0).ct_loose_s == 0.0
+    assert m.run(1).ct_s is None and m.run(1).ct_loose_s is None
+    assert m.run(1).av_deg == 0.0  # its five samples inside

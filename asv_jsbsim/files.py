@@ -8,7 +8,8 @@ command writes them and never silently overwritten.
   e.g. ``converged: false``); :func:`write_json` refuses anything not JSON-safe.
 * :func:`output_folder`: create ``--out``, take an exclusive lock on it for the life of the
   command (a second command on the same folder fails at once, naming the holder; a lock left
-  by a dead process is free again), remove the temporary files a killed command left there,
+  by a dead process is free again), remove the temporary files a killed command left there
+  (those it journaled in ``.asv-jsbsim-partials``: nothing of another command or of a user),
   refuse earlier results unless asked, and remove a folder that the failed command created
   and left empty. Each command lists the files it wrote there in ``.asv-jsbsim-files``;
   ``--overwrite`` first removes the files of that list (and nothing else of the folder), so no
@@ -37,8 +38,8 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
 __all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS", "OutputLock",
-           "atomic_path", "check_folder_path", "jsonable", "note_written", "output_folder",
-           "remove_partials", "write_json", "write_text"]
+           "PARTIALS_FILE", "atomic_path", "check_folder_path", "jsonable", "note_partial",
+           "note_written", "output_folder", "remove_partials", "write_json", "write_text"]
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
@@ -47,6 +48,8 @@ RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validati
 LOCK_FILE = ".asv-jsbsim.lock"
 #: The list of the files the last command wrote in an output folder (relative paths).
 MANIFEST_FILE = ".asv-jsbsim-files"
+#: The journal of the temporary files the running command creates in its output folder.
+PARTIALS_FILE = ".asv-jsbsim-partials"
 #: The output folders open in this process (innermost last) and what was written in each.
 _ACTIVE: list[tuple[Path, set[str]]] = []
 
@@ -222,6 +225,8 @@ def output_folder(path: str | Path, *, overwrite: bool = False, resume: bool = F
         if _ACTIVE and _ACTIVE[-1][1] is names:
             _ACTIVE.pop()
             _write_manifest(p, names)
+        if not _journaled(p):  # (one left would be removed by the next command here)
+            (p / PARTIALS_FILE).unlink(missing_ok=True)
         lock.release()
         if not ok and created is not None:
             _remove_empty(p, created)
@@ -241,14 +246,49 @@ def _remove_empty(p: Path, top: Path) -> None:
 PARTIAL_SUFFIX = ".partial"
 
 
+def note_partial(path: str | Path) -> None:
+    """Journal a temporary file (or folder) ``path`` of the running command, if it is inside
+    the command's output folder, in that folder's ``.asv-jsbsim-partials``: if the command is
+    killed, the next command there removes exactly these (:func:`remove_partials`)."""
+    for folder, _ in reversed(_ACTIVE):
+        try:
+            rel = Path(path).resolve().relative_to(folder)
+        except ValueError:
+            continue
+        with open(folder / PARTIALS_FILE, "a", encoding="utf-8") as fh:
+            fh.write(f"{rel.as_posix()}\n")
+        return
+
+
+def _journaled(folder: Path) -> list[Path]:
+    """The journaled temporary files of ``folder`` that still exist there (not through links)."""
+    try:
+        lines = (folder / PARTIALS_FILE).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return []
+    real, found = folder.resolve(), []
+    for rel in dict.fromkeys(lines):
+        if not rel.endswith(PARTIAL_SUFFIX) or rel.startswith("/") or ".." in rel.split("/"):
+            continue
+        f = folder / rel
+        if (f.exists() and not f.is_symlink() and f.parent.resolve() == (real / rel).parent
+                and f.name.startswith(".")):
+            found.append(f)
+    return found
+
+
 def remove_partials(folder: Path) -> list[Path]:
-    """Delete the temporary files (``.NAME.XXXX.partial``) a killed command left in ``folder``
-    (call it only while holding the folder's lock: no live writer owns them then)."""
+    """Delete the temporary files a killed command left in ``folder``: those it journaled
+    (:func:`note_partial`), nothing else — not another command's, not a user's. Call it only
+    while holding the folder's lock (no live writer owns them then)."""
     gone = []
-    for f in folder.rglob(f".*{PARTIAL_SUFFIX}"):
-        if f.is_file():
+    for f in _journaled(folder):
+        if f.is_dir():
+            shutil.rmtree(f, ignore_errors=True)
+        else:
             f.unlink(missing_ok=True)
-            gone.append(f)
+        gone.append(f)
+    (folder / PARTIALS_FILE).unlink(missing_ok=True)
     return gone
 
 
@@ -261,6 +301,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
                                dir=target.parent)
     os.close(fd)
     try:
+        note_partial(tmp)
         yield Path(tmp)
         os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
         os.replace(tmp, target)

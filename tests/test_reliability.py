@@ -465,3 +465,38 @@ def test_a_failed_start_removes_every_folder_it_created(tmp_path: Path):
         raise RuntimeError
     assert [p.name for p in tmp_path.iterdir()] == ["mine"] and not any(
         (tmp_path / "mine").iterdir())
+
+
+def test_the_next_command_removes_only_the_temporary_files_a_killed_one_journaled(tmp_path):
+    """A command killed while writing leaves a hidden ``.partial`` file; the next command in the
+    folder removes that one — and neither a user's own ``.partial`` file nor the temporary
+    file of another command writing a folder nested inside (a nested live recording was once
+    deleted that way)."""
+    import sys
+
+    from asv_jsbsim.files import PARTIALS_FILE, output_folder
+
+    out = tmp_path / "out"
+    killed = subprocess.run([sys.executable, "-c", (
+        "import os, sys\n"
+        "from pathlib import Path\n"
+        "from asv_jsbsim.files import atomic_path, output_folder\n"
+        "out = Path(sys.argv[1])\n"
+        "with output_folder(out), atomic_path(out / 'sub' / 'metrics.json') as tmp:\n"
+        "    tmp.write_text('{')\n"
+        "    print(tmp)\n"
+        "    os._exit(9)  # as a SIGKILL: no clean-up\n"), str(out)],
+        capture_output=True, text=True, timeout=60)
+    assert killed.returncode == 9, killed.stderr
+    left = Path(killed.stdout.strip())
+    assert left.is_file() and left.parent == out / "sub" and (out / PARTIALS_FILE).is_file()
+    user = out / "data" / ".download.partial"
+    nested = out / "inner" / ".run.rrd.123.partial"  # journaled in its own folder's journal
+    for f in (user, nested):
+        f.parent.mkdir(parents=True)
+        f.write_text("keep")
+    (out / "inner" / PARTIALS_FILE).write_text(".run.rrd.123.partial\n")
+    with output_folder(out):
+        assert not left.exists()
+    assert user.read_text() == nested.read_text() == "keep"
+    assert not (out / PARTIALS_FILE).exists()

@@ -332,7 +332,7 @@ def test_comparison_layout_one_tab_per_group_same_colours(tmp_path):
 def test_recording_is_written_under_a_partial_name_until_closed(tmp_path, layout):
     """A command killed mid-run leaves no truncated .rrd under the final name, only a hidden
     ``.partial`` file that the next command in the folder removes."""
-    from asv_jsbsim.files import remove_partials
+    from asv_jsbsim.files import output_folder, remove_partials
 
     path = tmp_path / "run.rrd"
     tel = Telemetry(RerunMode("save", path=path), recording_name="p", layout=layout)
@@ -345,11 +345,12 @@ def test_recording_is_written_under_a_partial_name_until_closed(tmp_path, layout
     assert tel.close() == path and path.is_file()
     assert sorted(f.name for f in tmp_path.iterdir()) == ["run.rrd"]
     verify(path)
-    # "killed": never closed
-    tel2 = Telemetry(RerunMode("save", path=tmp_path / "killed.rrd"), recording_name="k",
-                     layout=layout)
-    tel2.log_result(next(iter(comparison_results().values())), "x")
-    tel2.flush()
+    # "killed": never closed, in a command's output folder (which journals the .partial)
+    with output_folder(tmp_path):
+        tel2 = Telemetry(RerunMode("save", path=tmp_path / "killed.rrd"), recording_name="k",
+                         layout=layout)
+        tel2.log_result(next(iter(comparison_results().values())), "x")
+        tel2.flush()
     assert not (tmp_path / "killed.rrd").exists()
     assert next(f.name for f in remove_partials(tmp_path)).startswith(".killed.rrd.")
 

@@ -32,7 +32,7 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ..errors import ConfigurationError, JSBSimError, OutputExistsError, UsageError
-from ..files import write_json, write_text
+from ..files import PARTIAL_SUFFIX, note_partial, write_json, write_text
 from ..plants.jsbsim.fdm import flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
@@ -125,8 +125,9 @@ def _copy_aircraft(src: Path, dest: Path, edit) -> None:
     """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
     ``dest`` appears only complete."""
     dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".partial", dir=dest.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
     try:
+        note_partial(tmp)
         shutil.copytree(src, tmp, dirs_exist_ok=True)
         edit(tmp)
         if dest.is_dir() and not dest.is_symlink():

@@ -34,7 +34,7 @@ import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from ...errors import TelemetryError
-from ...files import PARTIAL_SUFFIX, note_written
+from ...files import PARTIAL_SUFFIX, note_partial, note_written
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
@@ -135,6 +135,7 @@ class Telemetry:
         # written under a hidden ``.partial`` name, renamed in close(): a killed command
         # leaves no truncated .rrd under the final name (the next run in the folder removes it)
         self._writing = self.path.with_name(f".{self.path.name}.{os.getpid()}{PARTIAL_SUFFIX}")
+        note_partial(self._writing)
         self.rec.save(self._writing, default_blueprint=first)
 
     def _open_sink(self) -> None:
@@ -204,6 +205,7 @@ class Telemetry:
         final layout, paused at t = 0, from the first chunk on."""
         assert self.path is not None and self.rec is not None and self._writing is not None
         src, tmp = self._writing, self.path.with_name(f".{self.path.name}.tmp{PARTIAL_SUFFIX}")
+        note_partial(tmp)
         out = rr.RecordingStream(self.rec.get_application_id() or APP_ID,
                                  recording_id=self.rec.get_recording_id())
         try:

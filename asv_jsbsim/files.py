@@ -37,9 +37,10 @@ try:
 except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS", "OutputLock",
-           "PARTIALS_FILE", "atomic_path", "check_folder_path", "jsonable", "note_partial",
-           "note_written", "output_folder", "remove_partials", "write_json", "write_text"]
+__all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIALS_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS",
+           "OutputLock", "atomic_path", "check_folder_path", "check_no_link", "jsonable",
+           "note_partial", "note_written", "output_folder", "remove_partials", "write_json",
+           "write_text"]
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
@@ -50,15 +51,45 @@ LOCK_FILE = ".asv-jsbsim.lock"
 MANIFEST_FILE = ".asv-jsbsim-files"
 #: The journal of the temporary files the running command creates in its output folder.
 PARTIALS_FILE = ".asv-jsbsim-partials"
-#: The output folders open in this process (innermost last) and what was written in each.
-_ACTIVE: list[tuple[Path, set[str]]] = []
+#: The output folders open in this process (innermost last): (resolved folder, what was
+#: written in it, the folder as given, made absolute).
+_ACTIVE: list[tuple[Path, set[str], Path]] = []
+
+
+def link_on_the_way(path: str | Path) -> Path | None:
+    """The first symbolic link between the running command's output folder and ``path``
+    (a folder inside it that is a link, possibly out of it), or None."""
+    a = Path(os.path.abspath(path))
+    for folder, _, given in reversed(_ACTIVE):
+        for base in (given, folder):
+            try:
+                rel = a.relative_to(base)
+            except ValueError:
+                continue
+            d = base
+            for part in rel.parts[:-1]:
+                d = d / part
+                if d.is_symlink():
+                    return d
+            return None
+    return None
+
+
+def check_no_link(path: str | Path) -> None:
+    """Refuse to write ``path`` through a symbolic link inside the output folder (it would land
+    outside it, or replace what the link points to)."""
+    link = link_on_the_way(path)
+    if link is not None:
+        raise UsageError(f"{link} is a symbolic link inside the output folder; asv-jsbsim "
+                         "writes only inside the folder, not through links (remove the link "
+                         "or choose another --out)")
 
 
 def note_written(path: str | Path) -> None:
     """Record ``path`` as written by the running command, if inside its output folder."""
     if not _ACTIVE:
         return
-    folder, names = _ACTIVE[-1]
+    folder, names, _ = _ACTIVE[-1]
     try:
         rel = Path(path).resolve().relative_to(folder)
     except ValueError:
@@ -78,7 +109,8 @@ def _remove_previous(folder: Path) -> None:
     """``--overwrite``: delete the files the previous command listed (then empty subfolders)."""
     for rel in _manifest(folder):
         f = folder / rel
-        if f.is_file() and not f.is_symlink():
+        if f.is_file() and not f.is_symlink() and f.resolve().parent == (
+                folder.resolve() / rel).parent:  # not through a link to another folder
             f.unlink(missing_ok=True)
             for d in f.parents:
                 if d == folder or not d.is_relative_to(folder):
@@ -218,7 +250,7 @@ def output_folder(path: str | Path, *, overwrite: bool = False, resume: bool = F
         _refuse_results(p, overwrite=overwrite, resume=resume)
         if overwrite:
             _remove_previous(p)
-        _ACTIVE.append((p.resolve(), names))
+        _ACTIVE.append((p.resolve(), names, Path(os.path.abspath(p))))
         yield p
         ok = True
     finally:
@@ -250,7 +282,7 @@ def note_partial(path: str | Path) -> None:
     """Journal a temporary file (or folder) ``path`` of the running command, if it is inside
     the command's output folder, in that folder's ``.asv-jsbsim-partials``: if the command is
     killed, the next command there removes exactly these (:func:`remove_partials`)."""
-    for folder, _ in reversed(_ACTIVE):
+    for folder, _, _ in reversed(_ACTIVE):
         try:
             rel = Path(path).resolve().relative_to(folder)
         except ValueError:
@@ -296,6 +328,7 @@ def remove_partials(folder: Path) -> list[Path]:
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only on success."""
     target = Path(path)
+    check_no_link(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=PARTIAL_SUFFIX,
                                dir=target.parent)

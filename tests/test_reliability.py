@@ -500,3 +500,32 @@ def test_the_next_command_removes_only_the_temporary_files_a_killed_one_journale
         assert not left.exists()
     assert user.read_text() == nested.read_text() == "keep"
     assert not (out / PARTIALS_FILE).exists()
+
+
+def test_a_symbolic_link_inside_the_output_folder_is_never_written_through(tmp_path):
+    """A subfolder of --out replaced by a link to another folder: writing into it is refused
+    (exit 2 from a command), and --overwrite does not delete the files it points to."""
+    from asv_jsbsim.errors import UsageError
+    from asv_jsbsim.files import output_folder, write_text
+
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    with output_folder(out):
+        write_text(out / "case1" / "reduced" / "pitch.png", "result")
+        write_text(out / "metrics.json", "{}")
+    elsewhere.mkdir()
+    (elsewhere / "pitch.png").write_text("important")
+    for f in (out / "case1" / "reduced").iterdir():
+        f.unlink()
+    (out / "case1" / "reduced").rmdir()
+    (out / "case1" / "reduced").symlink_to(elsewhere)
+    with pytest.raises(UsageError, match="symbolic link"), output_folder(out, overwrite=True):
+        assert not (out / "metrics.json").exists()  # the earlier result, replaced
+        write_text(out / "case1" / "reduced" / "pitch.png", "new")
+    assert sorted(f.name for f in elsewhere.iterdir()) == ["pitch.png"]
+    assert (elsewhere / "pitch.png").read_text() == "important"
+    # the CLI: a clear message and exit 2
+    r = subprocess.run(_cmd("reproduce", "--plant", "reduced", "--out", str(out), "--rerun",
+                            "off", "--timeseries", "off", "--overwrite"),
+                       env=_env(), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "symbolic link" in r.stderr and "Traceback" not in r.stderr
+    assert (elsewhere / "pitch.png").read_text() == "important"

@@ -32,7 +32,7 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ..errors import ConfigurationError, JSBSimError, OutputExistsError, UsageError
-from ..files import PARTIAL_SUFFIX, note_partial, write_json, write_text
+from ..files import PARTIAL_SUFFIX, check_no_link, note_partial, write_json, write_text
 from ..plants.jsbsim.fdm import flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
@@ -124,6 +124,7 @@ def _earlier_export(sc: Scenario, out: Path) -> list[str]:
 def _copy_aircraft(src: Path, dest: Path, edit) -> None:
     """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
     ``dest`` appears only complete."""
+    check_no_link(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
     try:

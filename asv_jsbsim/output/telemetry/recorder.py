@@ -34,7 +34,7 @@ import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from ...errors import TelemetryError
-from ...files import PARTIAL_SUFFIX, note_partial, note_written
+from ...files import PARTIAL_SUFFIX, check_no_link, note_partial, note_written
 from ...sim.loop import Observer, RunResult
 from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
@@ -135,6 +135,7 @@ class Telemetry:
         # written under a hidden ``.partial`` name, renamed in close(): a killed command
         # leaves no truncated .rrd under the final name (the next run in the folder removes it)
         self._writing = self.path.with_name(f".{self.path.name}.{os.getpid()}{PARTIAL_SUFFIX}")
+        check_no_link(self._writing)
         note_partial(self._writing)
         self.rec.save(self._writing, default_blueprint=first)
 

@@ -82,6 +82,11 @@ value = 1.0
      "Mach 3.389 outside (0.5, 3)"),
     ("name = 'x'\n[command]\nkind = 'sine'\n[controllers.p]\nkind = 'ladrc_ppc'\n"
      "restart_on_step = true", "restart_on_step: the sine command moves every sample"),
+    # an empty table: no controller to fly (montecarlo and export failed on it)
+    ("name = 'x'\n[controllers]\n", "controllers: the table is empty"),
+    # names that are keys of summary.json / metrics.json beside the controllers'
+    *[(f"name = 'x'\n[controllers.{n}]\nkind = 'ladrc'\n", f"controllers.{n}: the name is "
+       "reserved") for n in ("seed", "runs", "failed", "errored", "plant", "provenance")],
 ])
 def test_individual_errors(tmp_path: Path, text: str, fragment: str | None):
     f = tmp_path / "s.toml"

@@ -29,8 +29,10 @@ __all__ = ["MAX_FRAMES", "flyable_problem", "restarts_on_step", "scenario_proble
 #: JSBSim frames of one run (duration / dt) beyond which a run would take minutes.
 MAX_FRAMES = 20_000_000
 _COMMAND_SCALE = (-100.0, 100.0)
-#: Keys of metrics.json beside the controllers' names.
-RESERVED_NAMES = ("scenario", "plant", "provenance")
+#: Keys of result files (metrics.json, summary.json, reproduction.json) beside the
+#: controllers' names.
+RESERVED_NAMES = ("scenario", "plant", "provenance", "runs", "failed", "errored", "seed",
+                  "horizon_s", "K_factor", "command_deg", "status")
 
 
 def _in(value: float, rng: tuple[float, float]) -> bool:
@@ -80,6 +82,9 @@ def _controllers(sc: Scenario) -> list[str]:
     jump = _largest_step(sc) if any(  # sampled only when a restarting funnel needs it
         c.kind == "ladrc_ppc" and not c.widen_rho0 and restarts_on_step(sc, c)
         for c in sc.controllers.values()) else 0.0
+    if not sc.controllers:
+        out.append("controllers: the table is empty; at least one controller is needed "
+                   "(or leave [controllers] out for the paper's LADRC and LADRC-PPC)")
     for name, c in sc.controllers.items():
         if name in RESERVED_NAMES:
             out.append(f"controllers.{name}: the name is reserved for result files; "

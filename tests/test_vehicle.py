@@ -116,6 +116,26 @@ def test_missing_system_file_and_bad_units(tmp_path):
         load_vehicle(root=tmp_path)
 
 
+@pytest.mark.parametrize("text", ["nan", "inf", "-inf"])
+def test_a_non_finite_number_names_file_and_element(tmp_path, text):
+    """JSBSim itself refuses nan in any number; the vehicle data say where (exit 2 at check
+    time), and a load of an aircraft with nan in an element the vehicle data do not read is
+    a JSBSimError (a clear message), not JSBSim's own exception."""
+    from asv_jsbsim.errors import JSBSimError
+    from asv_jsbsim.plants.jsbsim.fdm import create_fdm
+
+    xml = _copy(tmp_path)
+    good = xml.read_text()
+    xml.write_text(re.sub(r"(<iyy[^>]*>)[^<]*(</iyy>)", rf"\g<1> {text} \g<2>", good))
+    with pytest.raises(VehicleDataError, match=r"asv\.xml: <iyy> is not a finite number"):
+        load_vehicle(root=tmp_path)
+    xml.write_text(good.replace('name="EYEPOINT" unit="M"> <x> 0.5 </x>',
+                                f'name="EYEPOINT" unit="M"> <x> {text} </x>'))
+    assert load_vehicle(root=tmp_path).Jz_kgm2 > 0
+    with pytest.raises(JSBSimError, match=r"could not load aircraft 'asv'.*numeric"):
+        create_fdm(root=tmp_path)
+
+
 def test_units_are_honoured(tmp_path):
     """The same vehicle written in imperial units (JSBSim defaults) reads the same in SI."""
     xml = _copy(tmp_path)

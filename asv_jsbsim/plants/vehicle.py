@@ -137,6 +137,8 @@ def _number(path: Path, el: ET.Element, table: dict[str, float], default_unit: s
         value = float((el.text or "").strip())
     except ValueError as exc:
         raise VehicleDataError(f"{path}: <{el.tag}> is not a number: {el.text!r}") from exc
+    if not math.isfinite(value):
+        raise VehicleDataError(f"{path}: <{el.tag}> is not a finite number: {el.text!r}")
     return value * table[unit]
 
 
@@ -155,9 +157,12 @@ def _declared_properties(path: Path, root: ET.Element) -> dict[str, float]:
         if value is None:
             continue
         try:
-            out[(el.text or "").strip()] = float(value)
+            out[(el.text or "").strip()] = number = float(value)
         except ValueError as exc:
             raise VehicleDataError(f"{path}: property {el.text!r} value {value!r}") from exc
+        if not math.isfinite(number):
+            raise VehicleDataError(f"{path}: property {(el.text or '').strip()!r} value "
+                                   f"{value!r} is not a finite number")
     return out
 
 

@@ -179,7 +179,14 @@ def flat_planet_xml() -> str:
 
 def _load(fdm: jsbsim.FGFDMExec, name: str) -> None:
     fdm.set_aircraft_path("aircraft")
-    if not fdm.load_model(name):
+    try:
+        loaded = fdm.load_model(name)
+    except jsbsim.BaseError as exc:  # e.g. "Expecting a numeric attribute value, but got: nan"
+        raise JSBSimError(f"JSBSim could not load aircraft {name!r} from {fdm.get_root_dir()}: "
+                          f"{str(exc).strip()} (in aircraft/{name}/{name}.xml or a file it "
+                          "includes)"
+                          ) from None
+    if not loaded:
         raise JSBSimError(f"JSBSim could not load aircraft {name!r} from {fdm.get_root_dir()}")
 
 

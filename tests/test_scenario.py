@@ -187,3 +187,22 @@ def test_a_run_that_left_the_envelope_does_not_stop_the_batch_at_a_step():
     for name in ("ladrc", "ladrc_ppc"):
         r = fly(sc, name, opts, record=False)
         assert r.status[0].ok and not r.status[1].ok, (name, r.status)
+
+
+def test_rotational_integrators_from_a_toml_array(tmp_path: Path):
+    """TOML has no tuple: [plant] rotational_integrators = [1, 4] is the pair (1, 4), which
+    the JSBSim plant sets on FGPropagate; 0 (no integration) and 6+ are refused."""
+    from asv_jsbsim.scenario.build import PlantOptions, build_plant
+
+    f = tmp_path / "i.toml"
+    f.write_text("name = 'i'\n[plant]\nkind = 'jsbsim'\nrotational_integrators = [1, 4]\n")
+    sc = load_scenario(f)
+    assert sc.plant.rotational_integrators == (1, 4)
+    plant = build_plant(sc, PlantOptions(kind="jsbsim"))
+    plant.reset()
+    assert plant.fdm["simulation/integrator/rate/rotational"] == 1
+    assert plant.fdm["simulation/integrator/position/rotational"] == 4
+    for bad in ("[0, 1]", "[1, 6]", "[1]", "[1, 2, 3]"):
+        f.write_text(f"name = 'i'\n[plant]\nkind = 'jsbsim'\nrotational_integrators = {bad}\n")
+        with pytest.raises(ScenarioError, match="rotational_integrators"):
+            load_scenario(f)

@@ -71,8 +71,9 @@ def _integrators(text: str | None) -> tuple[int, int] | None:
         rate, attitude = (int(x) for x in text.split(","))
     except ValueError:
         raise UsageError(f"--integrators {text!r}: give two integers RATE,ATTITUDE") from None
-    if not (0 <= rate <= 9 and 0 <= attitude <= 9):
-        raise UsageError(f"--integrators {text!r}: JSBSim's integrators are 0-9")
+    if not (1 <= rate <= 5 and 1 <= attitude <= 5):
+        raise UsageError(f"--integrators {text!r}: each is 1-5 (1 Euler, 2 trapezoidal, 3 AB2, "
+                         "4 AB3, 5 AB4)")
     return rate, attitude
 
 

@@ -96,8 +96,9 @@ class PlantConfig(_Model):
                              "(PI loop of the aircraft)")
     flat_earth: bool = Field(False, description="JSBSim: a non-rotating planet of 1000× Earth "
                              "radius (the paper's flat model, eq. 1)")
-    rotational_integrators: tuple[Annotated[int, Field(ge=0, le=9)],
-                                  Annotated[int, Field(ge=0, le=9)]] | None = Field(
+    rotational_integrators: Annotated[tuple[Annotated[int, Field(ge=1, le=5)],
+                                            Annotated[int, Field(ge=1, le=5)]],
+                                      BeforeValidator(_tuple)] | None = Field(
         None, description="JSBSim plant: (rate, attitude) integrators of the rotational "
         "equations, simulation/integrator/rate/rotational and .../position/rotational "
         "(1 rectangular Euler, 2 trapezoidal, 3 AB2, 4 AB3, 5 AB4; see docs/validation.md); "

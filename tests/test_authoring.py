@@ -59,8 +59,27 @@ def test_the_editor_configuration_points_at_the_shipped_schema():
 
 @pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda p: p.stem)
 def test_the_template_round_trips(path):
+    """The written file flies as the source: the same fields, and restart_on_step as it acts
+    (its default depends on the command, so the template writes the acting value)."""
+    from asv_jsbsim.scenario.checks import restarts_on_step
+
+    def acting(s):
+        return s.model_copy(update={"controllers": {
+            n: c.model_copy(update={"restart_on_step": restarts_on_step(s, c)})
+            for n, c in s.controllers.items()}})
+
     sc = load_scenario(path)
-    assert parse_scenario(tomllib.loads(scenario_template(sc)), path.name) == sc
+    assert acting(parse_scenario(tomllib.loads(scenario_template(sc)), path.name)) == acting(sc)
+
+
+def test_init_from_a_continuous_command_with_ladrc_ppc(tmp_path: Path, monkeypatch):
+    """A sine command with the default controllers: the funnel restart is off by default for
+    it; the started file says so (it once said true, and was refused)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text('name = "s"\n[command]\nkind = "sine"\n')
+    assert main(["init", "s2", "--from", "s.toml"]) == 0
+    assert main(["check", "s2.toml"]) == 0
+    assert "restart_on_step = false" in (tmp_path / "s2.toml").read_text()
 
 
 def test_init_check_run(tmp_path: Path, capsys, monkeypatch):

@@ -105,7 +105,7 @@ def cmd_init(args: argparse.Namespace) -> int:
                          "(it is a label, not a path)")
     out = _target(args.output, Path(f"{args.name}.toml"), args.overwrite)
     base = load_scenario(find_scenario(args.source))
-    sc = parse_scenario({**base.model_dump(mode="json"), "name": args.name,
+    sc = parse_scenario({**base.model_dump(mode="json", exclude_unset=True), "name": args.name,
                          "description": f"{base.description} (started from {base.name})"
                          if base.description else f"started from {base.name}"}, args.name)
     schema = (scenario_dir() / "scenario.schema.json").resolve()

@@ -10,6 +10,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from .checks import restarts_on_step
 from .schema import Scenario
 
 __all__ = ["scenario_template"]
@@ -70,6 +71,9 @@ def scenario_template(sc: Scenario, *, schema_path: str | None = None) -> str:
     for ev in sc.events:
         lines += ["", "[[events]]  # at t_s, set one perturbation to value", *_fields(ev)]
     for name, c in sc.controllers.items():
+        # every field is written, so "as set" becomes "set": the default of restart_on_step,
+        # which depends on the command, is written as it acts
+        c = c.model_copy(update={"restart_on_step": restarts_on_step(sc, c)})
         lines += ["", f"[controllers.{name}]", *_fields(c)]
     mc = sc.monte_carlo
     lines += ["", f"[monte_carlo]  # {Scenario.model_fields['monte_carlo'].description}",

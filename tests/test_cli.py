@@ -52,6 +52,24 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
     assert "ladrc_ppc" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("command", ["run", "montecarlo"])
+def test_outputs_off_in_the_scenario_are_the_default_and_explicit_flags_win(tmp_path: Path,
+                                                                             command: str):
+    """[outputs] timeseries/rerun = false: none of those files by default; --timeseries csv
+    and --rerun save still write them (they were silently ignored)."""
+    sc = tmp_path / "n.toml"
+    sc.write_text('name = "n"\nduration_s = 0.1\n[outputs]\ntimeseries = false\n'
+                  'figures = false\nrerun = false\n')
+    extra = ["--runs", "2"] if command == "montecarlo" else []
+    assert main(["-q", command, str(sc), *extra, "--out", str(tmp_path / "a")]) == 0
+    assert not [f for f in (tmp_path / "a").iterdir()
+                if f.suffix in (".csv", ".parquet", ".rrd", ".png")]
+    assert main(["-q", command, str(sc), *extra, "--out", str(tmp_path / "b"), "--timeseries",
+                 "csv", "--rerun", "save"]) == 0
+    names = [f.name for f in (tmp_path / "b").iterdir()]
+    assert any(n.endswith(".csv") for n in names) and any(n.endswith(".rrd") for n in names)
+
+
 def test_existing_output_is_not_overwritten(tmp_path: Path, capsys):
     out = tmp_path / "out"
     args = ["run", str(_short(tmp_path, duration=0.2)), "--plant", "reduced", "--out", str(out),

@@ -19,7 +19,8 @@ from ..scenario.schema import Scenario
 
 __all__ = ["GLOBAL_FLAGS", "add_loop_flag", "add_out_flags", "add_telemetry_flags",
            "add_timeseries_flag", "check_file_target", "folder", "log", "make_telemetry",
-           "progress_printer", "scenario_and_controllers", "use_aircraft_root", "with_loop"]
+           "progress_printer", "scenario_and_controllers", "timeseries_format", "use_aircraft_root",
+           "with_loop"]
 
 log = logging.getLogger("asv_jsbsim")
 
@@ -90,10 +91,17 @@ def add_out_flags(p: argparse.ArgumentParser, default: str | Path, *,
 
 def add_timeseries_flag(p: argparse.ArgumentParser) -> None:
     """``--timeseries {parquet,csv,both,off}``."""
-    p.add_argument("--timeseries", choices=TIMESERIES_FORMATS, default="parquet",
+    p.add_argument("--timeseries", choices=TIMESERIES_FORMATS, default=None,
                    help="time-series files: one tidy timeseries.parquet (columns with units; "
                         "pandas.read_parquet loads it), CSV per run, both, or off "
-                        "(default parquet)")
+                        "(default parquet, unless the scenario's outputs.timeseries is false)")
+
+
+def timeseries_format(args: argparse.Namespace, enabled: bool = True) -> str:
+    """The --timeseries format; without the flag, parquet or (``enabled`` false: the
+    scenario's outputs.timeseries) off. An explicit flag wins over the scenario."""
+    fmt = getattr(args, "timeseries", None)
+    return fmt if fmt is not None else ("parquet" if enabled else "off")
 
 
 def add_loop_flag(p: argparse.ArgumentParser) -> None:
@@ -132,11 +140,12 @@ def _rate(text: str) -> float | None:
 
 def make_telemetry(args: argparse.Namespace, out: Path, name: str, *, enabled: bool = True,
                    layout: str = "run"):
-    """The Rerun recording asked for by ``--rerun`` (None for ``off`` or a disabled output);
+    """The Rerun recording asked for by ``--rerun`` (None for ``off``, or without the flag
+    for a disabled output: ``enabled`` false);
     ``layout`` is the kind of recording (run, comparison, validation, montecarlo)."""
     mode = getattr(args, "rerun", None)
     realtime = getattr(args, "realtime", False)
-    if mode == "off" or not enabled:
+    if mode == "off" or (mode is None and not enabled):  # an explicit --rerun wins
         if realtime:
             log.warning("--realtime has no effect without telemetry (--rerun off or "
                         "outputs.rerun = false)")

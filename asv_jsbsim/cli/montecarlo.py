@@ -31,6 +31,7 @@ from .common import (
     make_telemetry,
     progress_printer,
     scenario_and_controllers,
+    timeseries_format,
     with_loop,
 )
 
@@ -66,10 +67,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "errored run makes the exit status 1)")
     add_loop_flag(p)
     add_out_flags(p, "out/<scenario>-mc-<plant>", resume=True)
-    p.add_argument("--timeseries", choices=TIMESERIES_FORMATS, default="parquet",
+    p.add_argument("--timeseries", choices=TIMESERIES_FORMATS, default=None,
                    help="time series of the nominal run and of each controller's max-CT and "
                         "max-AV runs (flown again, every channel): timeseries.parquet, CSV, "
-                        "both or off (default parquet)")
+                        "both or off (default parquet, unless the scenario's "
+                        "outputs.timeseries is false)")
     add_telemetry_flags(p)
     p.set_defaults(func=cmd_montecarlo)
 
@@ -187,11 +189,11 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
             s = study.summary
             written = write_report(out, s, study.rows, scenario=sc, controllers=names,
                                    figures=sc.outputs.figures)
-            want_series = sc.outputs.timeseries and args.timeseries != "off"
-            want_rrd = sc.outputs.rerun and args.rerun != "off"
-            selected = _selected_runs(sc, plant, s, names) if want_series or want_rrd else []
-            if want_series:
-                written += write_timeseries(selected, out, args.timeseries)
+            fmt = timeseries_format(args, sc.outputs.timeseries)
+            want_rrd = args.rerun != "off" and (sc.outputs.rerun or args.rerun is not None)
+            selected = _selected_runs(sc, plant, s, names) if fmt != "off" or want_rrd else []
+            if fmt != "off":
+                written += write_timeseries(selected, out, fmt)
             rrd = _recordings(args, out, sc, plant, s, names, study.rows, selected)
     finally:
         if client is not None:

@@ -19,6 +19,7 @@ from .common import (
     close_after_failure,
     log,
     make_telemetry,
+    timeseries_format,
     with_loop,
 )
 
@@ -55,7 +56,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                 case: with_loop(load_scenario(scenario_dir() / f"{name}.toml"), args.loop)
                 for case, name in CASES.items()}
             report = reproduce(plants, out, telemetry=tel, progress=log.info,
-                               timeseries=args.timeseries, cases=cases,
+                               timeseries=timeseries_format(args), cases=cases,
                                leso_order=args.leso_order)
         except BaseException:
             close_after_failure(tel)

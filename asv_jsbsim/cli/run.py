@@ -24,6 +24,7 @@ from .common import (
     make_telemetry,
     progress_printer,
     scenario_and_controllers,
+    timeseries_format,
     with_loop,
 )
 
@@ -68,8 +69,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         written = [out / "metrics.json"]
         write_json(written[0], {"scenario": sc.name, "plant": plant, **res.metrics(),
                                 "provenance": provenance(scenario_sha256=scenario_sha256(sc))})
-        if sc.outputs.timeseries:
-            written += write_timeseries(res.results, out, args.timeseries)
+        fmt = timeseries_format(args, sc.outputs.timeseries)
+        if fmt != "off":
+            written += write_timeseries(res.results, out, fmt)
         if sc.outputs.figures:
             written += plot_comparison(res.results, out, title=f"{sc.name} on {plant}")
         if rrd:

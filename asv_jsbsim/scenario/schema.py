@@ -239,11 +239,14 @@ class MonteCarloConfig(_Model):
 
 
 class OutputConfig(_Model):
-    """Which result files ``run`` and ``montecarlo`` write."""
+    """Which result files ``run`` and ``montecarlo`` write by default (an explicit
+    ``--timeseries`` or ``--rerun`` flag wins)."""
 
-    timeseries: bool = Field(True, description="per-run time series (CSV)")
+    timeseries: bool = Field(True, description="per-run time series (Parquet or CSV); false: "
+                             "none unless --timeseries is given")
     figures: bool = Field(True, description="PNG figures")
-    rerun: bool = Field(True, description="a Rerun recording (.rrd)")
+    rerun: bool = Field(True, description="a Rerun recording (.rrd); false: none unless --rerun "
+                        "is given")
 
 
 def _default_controllers() -> dict[str, ControllerConfig]:

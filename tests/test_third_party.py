@@ -101,3 +101,15 @@ def test_a_failed_stock_command_removes_its_copy(tmp_path, capsys, rerun):
     assert rc == 2 and "trim" in capsys.readouterr().err
     assert not (out / "jsbsim").exists()
     assert sorted(p.name for p in out.iterdir() if p.name != ".asv-jsbsim-files") == ["keep.txt"]
+
+
+def test_a_stock_flight_that_starts_outside_the_envelope_is_refused_before_flying(tmp_path,
+                                                                                  capsys):
+    """The F-16 trims at Mach 0.45, below the envelope's Mach 0.5: every run would stop at its
+    first sample, so the command says so (exit 2) instead of flying and reporting divergence."""
+    out = tmp_path / "st"
+    rc = main(["stock", "f16", "--mach", "0.45", "--altitude-ft", "10000", "--rerun", "off",
+               "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "starts outside the flight envelope (Mach = 0.45 outside (0.5, 10))" in err
+    assert not out.exists()

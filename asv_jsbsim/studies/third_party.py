@@ -10,7 +10,13 @@ from pathlib import Path
 
 from ..errors import ConfigurationError
 from ..plants.jsbsim.stock import HostAircraft, StockAircraftPlant
-from ..scenario.build import PlantOptions, ScenarioResult, build_flight, controller_names
+from ..scenario.build import (
+    PlantOptions,
+    ScenarioResult,
+    build_flight,
+    controller_names,
+    scenario_envelope,
+)
 from ..scenario.schema import Scenario
 from ..sim.loop import Observer
 
@@ -39,6 +45,12 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
     options = PlantOptions(kind="jsbsim", loop=loop, plant=plant)
     out = {}
     try:
+        why = scenario_envelope(sc).violation(plant.reset())
+        if why is not None:  # every run would stop at its first sample
+            raise ConfigurationError(
+                f"{aircraft} trimmed at Mach {mach:g}, {altitude_ft:g} ft starts outside the "
+                f"flight envelope ({why}); choose another condition or widen [envelope] in "
+                "the scenario (--scenario FILE)")
         for name in controller_names(sc, controllers):
             obs = observers(name) if observers else ()
             out[name] = build_flight(sc, name, options).run(record=record, observers=obs)

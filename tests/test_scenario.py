@@ -206,3 +206,11 @@ def test_rotational_integrators_from_a_toml_array(tmp_path: Path):
         f.write_text(f"name = 'i'\n[plant]\nkind = 'jsbsim'\nrotational_integrators = {bad}\n")
         with pytest.raises(ScenarioError, match="rotational_integrators"):
             load_scenario(f)
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+def test_an_endless_input_is_cut_at_the_size_limit():
+    """The 1 MB limit holds for what is not a regular file (a device, a pipe): it once read
+    /dev/zero until the memory ran out."""
+    with pytest.raises(ScenarioError, match="larger than 1000000 bytes"):
+        load_scenario("/dev/zero")

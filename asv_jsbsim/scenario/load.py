@@ -100,10 +100,12 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         if p.is_dir():
             raise ScenarioError(str(p), ["cannot read the file: it is a folder"])
-        if p.stat().st_size > MAX_FILE_BYTES:
+        with open(p, "rb") as fh:  # at most the limit + 1 bytes: /dev/zero, a pipe too
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
             raise ScenarioError(str(p), [f"the file is larger than {MAX_FILE_BYTES} bytes; "
                                          "a scenario is a short TOML file"])
-        text = p.read_text(encoding="utf-8")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(str(p), [f"cannot read the file: {err}"]) from None
     nested = _nesting_problem(text)

@@ -193,6 +193,24 @@ def test_torn_last_line_is_ignored_and_redone(tmp_path: Path):
     assert again.summary == full.summary
 
 
+def test_a_study_resumed_with_more_runs_has_the_header_of_a_fresh_one(tmp_path: Path):
+    """--resume --runs 8 of a 6-run study: the two missing runs are flown and the header says
+    8 runs (it kept 6), so the file reads as the fresh 8-run study's."""
+    from asv_jsbsim.studies.montecarlo.results import read_results
+
+    sc = make_scenario(runs=6)
+    run_study(sc, tmp_path / "grown", runs=6)
+    grown = run_study(sc, tmp_path / "grown", runs=8, resume=True)
+    fresh = run_study(sc, tmp_path / "fresh", runs=8)
+    assert grown.executed == 2 * len(sc.controllers) and grown.summary == fresh.summary
+    (h1, r1, _), (h2, r2, _) = (read_results(tmp_path / d / RESULTS_FILE)
+                                for d in ("grown", "fresh"))
+    assert h1["runs"] == h2["runs"] == 8 and h1["controllers"] == h2["controllers"]
+    key = sorted((r["run"], r["controller"], r["seed"]) for r in r1)
+    assert key == sorted((r["run"], r["controller"], r["seed"]) for r in r2)
+    assert run_study(sc, tmp_path / "grown", runs=8, resume=True).executed == 0
+
+
 def test_resume_refuses_results_of_another_study(tmp_path: Path):
     sc = make_scenario(runs=3)
     run_study(sc, tmp_path)

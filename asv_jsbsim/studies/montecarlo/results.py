@@ -11,14 +11,14 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import StudyError
-from ...files import note_written
+from ...files import atomic_path, note_written
 from ...provenance import provenance
 from ...scenario.load import scenario_sha256
 from ...scenario.schema import Scenario
 from .execute import Row
 
 __all__ = ["FORMAT", "RESULTS_FILE", "ResultsLog", "check_header", "make_header", "read_results",
-           "scenario_digest"]
+           "rewrite_header", "scenario_digest"]
 
 RESULTS_FILE = "results.jsonl"
 FORMAT = "asv-jsbsim-montecarlo/1"
@@ -104,6 +104,18 @@ def check_header(header: dict, expected: dict, path: Path) -> None:
     if bad:
         raise StudyError(f"cannot resume {path}: it belongs to another study ("
                          + "; ".join(bad) + "); use --overwrite or another --out")
+
+
+def rewrite_header(path: Path, header: dict, keep_bytes: int) -> int:
+    """Replace the header line of ``path`` (its first ``keep_bytes`` bytes kept: complete
+    lines), atomically; returns the new length of the complete lines."""
+    with open(path, "rb") as fh:
+        body = fh.read(keep_bytes)
+    rows = body.split(b"\n", 1)[1] if b"\n" in body else b""
+    head = (json.dumps({"header": header}, allow_nan=False) + "\n").encode()
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(head + rows)
+    return len(head) + len(rows)
 
 
 class ResultsLog:

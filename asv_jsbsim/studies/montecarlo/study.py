@@ -22,7 +22,14 @@ from ...errors import StudyError
 from ...scenario.build import PLANTS
 from ...scenario.schema import MAX_RUNS, Scenario
 from .execute import Row, WorkUnit, execute_unit, process_pool
-from .results import RESULTS_FILE, ResultsLog, check_header, make_header, read_results
+from .results import (
+    RESULTS_FILE,
+    ResultsLog,
+    check_header,
+    make_header,
+    read_results,
+    rewrite_header,
+)
 from .sampling import RunSpec, check_dispersions, plan_runs
 from .summary import summarize
 
@@ -117,7 +124,10 @@ def run_study(
             log = ResultsLog(path, header=header)
         else:
             check_header(old_header, header, path)
-            header = old_header
+            study = {"runs": runs, "controllers": list(names)}  # as a fresh study's header
+            if any(old_header.get(k) != v for k, v in study.items()):
+                good = rewrite_header(path, {**old_header, **study}, good)
+            header = {**old_header, **study}
             log = ResultsLog(path, keep_bytes=good)
     else:
         log = ResultsLog(path, header=header)

@@ -137,3 +137,15 @@ def test_a_closed_pipe_ends_quietly():
     with proc.stderr:
         err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141 and err == "", err
+
+
+def test_a_recording_saved_elsewhere_is_not_listed_as_in_the_output_folder(tmp_path: Path,
+                                                                           capsys):
+    sc = tmp_path / "n.toml"
+    sc.write_text('name = "n"\nduration_s = 0.1\n[outputs]\nfigures = false\n')
+    rrd = tmp_path / "elsewhere" / "x.rrd"
+    rrd.parent.mkdir()
+    assert main(["run", str(sc), "--out", str(tmp_path / "o"), "--rerun", f"save={rrd}"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == (f"wrote 2 files to {tmp_path / 'o'}: metrics.json, timeseries.parquet; and "
+                    f"{rrd}") and rrd.is_file()

@@ -19,8 +19,8 @@ from ..scenario.schema import Scenario
 
 __all__ = ["GLOBAL_FLAGS", "add_loop_flag", "add_out_flags", "add_telemetry_flags",
            "add_timeseries_flag", "check_file_target", "folder", "log", "make_telemetry",
-           "progress_printer", "scenario_and_controllers", "timeseries_format", "use_aircraft_root",
-           "with_loop"]
+           "progress_printer", "recording_note", "scenario_and_controllers", "timeseries_format",
+           "use_aircraft_root", "with_loop", "written_summary"]
 
 log = logging.getLogger("asv_jsbsim")
 
@@ -95,6 +95,29 @@ def add_timeseries_flag(p: argparse.ArgumentParser) -> None:
                    help="time-series files: one tidy timeseries.parquet (columns with units; "
                         "pandas.read_parquet loads it), CSV per run, both, or off "
                         "(default parquet, unless the scenario's outputs.timeseries is false)")
+
+
+def written_summary(out: Path, files) -> str:
+    """"wrote N files to OUT: a, b" (paths relative to OUT); a file written elsewhere (a
+    ``--rerun save=PATH`` recording) is named with its own path."""
+    inside, outside = [], []
+    for f in files:
+        try:
+            inside.append(Path(f).resolve().relative_to(out.resolve()).as_posix())
+        except ValueError:
+            outside.append(str(f))
+    text = f"wrote {len(inside)} files to {out}: " + ", ".join(inside)
+    return text + (f"; and {', '.join(outside)}" if outside else "")
+
+
+def recording_note(out: Path, rrd) -> str:
+    """", NAME.rrd" for a recording in ``out``, ", and PATH" for one elsewhere, "" for none."""
+    if not rrd:
+        return ""
+    try:
+        return ", " + Path(rrd).resolve().relative_to(out.resolve()).as_posix()
+    except ValueError:
+        return f"; and the recording {rrd}"
 
 
 def timeseries_format(args: argparse.Namespace, enabled: bool = True) -> str:

@@ -33,6 +33,7 @@ from .common import (
     scenario_and_controllers,
     timeseries_format,
     with_loop,
+    written_summary,
 )
 
 __all__ = ["cmd_montecarlo", "register"]
@@ -210,7 +211,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         print(f"  {n}: {s['runs'] - av['n']} failed, {ct['not_converged']} not converged; "
               f"{worst}, worst AV run {av['worst_run']}")
     files = [study.path, *written] + ([Path(rrd)] if rrd else [])
-    print(f"\nwrote {len(files)} files to {out}: " + ", ".join(p.name for p in files))
+    print("\n" + written_summary(out, files))
     errored = s.get("errored", 0)
     if errored and errored > args.max_failed * s["runs"]:
         log.warning(f"asv-jsbsim montecarlo: {errored} of {s['runs']} runs errored (see their "

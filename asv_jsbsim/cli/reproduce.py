@@ -19,6 +19,7 @@ from .common import (
     close_after_failure,
     log,
     make_telemetry,
+    recording_note,
     timeseries_format,
     with_loop,
 )
@@ -65,5 +66,5 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     print(print_tables(report, plants))
     n = sum(1 for p in out.rglob("*") if p.is_file())
     print(f"\nwrote {n} files to {out} (reproduction.json, reproduction.md, time series, "
-          "figures per case and plant" + (f", {Path(rrd).name}" if rrd else "") + ")")
+          "figures per case and plant" + recording_note(out, rrd) + ")")
     return EXIT_OK

@@ -26,6 +26,7 @@ from .common import (
     scenario_and_controllers,
     timeseries_format,
     with_loop,
+    written_summary,
 )
 
 __all__ = ["cmd_run", "register"]
@@ -77,7 +78,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         if rrd:
             written.append(Path(rrd))
     print(res.table())
-    print(f"\nwrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    print("\n" + written_summary(out, written))
     left = [name for name, r in res.results.items() if not r.ok]
     if left:
         log.warning(f"note: {', '.join(left)} left the flight envelope (status above; "

@@ -21,6 +21,7 @@ from .common import (
     log,
     make_telemetry,
     scenario_and_controllers,
+    written_summary,
 )
 
 __all__ = ["cmd_stock", "register"]
@@ -104,14 +105,14 @@ def cmd_stock(args: argparse.Namespace) -> int:
         if sc.outputs.figures:
             written += [p.name for p in plot_comparison(res.results, out, title=label)]
         if rrd:
-            written.append(Path(rrd).name)
+            written.append(rrd)
     p = first.params["plant"]
     print(f"{args.aircraft}: Mach {p['trim']['mach']:.3f}, {p['trim']['altitude_ft']:.0f} ft, "
           f"trim alpha {p['trim']['alpha_deg']:.3f} deg; b0 = {p['b_deg_s2_per_unit']:.4g} "
           f"deg/s^2 per unit of {p['host']['command']} (identified)")
     print(res.table())
-    print(f"\nwrote {len(written)} files to {out}: {', '.join(written)} (and the installed copy "
-          "in jsbsim/)")
+    print("\n" + written_summary(out, [out / f for f in written])
+          + " (and the installed copy in jsbsim/)")
     return EXIT_OK if all(r.ok for r in res.results.values()) else EXIT_DIVERGED
 
 

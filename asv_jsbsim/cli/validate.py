@@ -26,6 +26,7 @@ from .common import (
     close_after_failure,
     log,
     make_telemetry,
+    recording_note,
     with_loop,
 )
 
@@ -117,5 +118,5 @@ def cmd_validate(args: argparse.Namespace) -> int:
         print("\n" + line)
     n = sum(1 for p in out.iterdir() if p.is_file())
     print(f"\nwrote {n} files to {out} (validation.json, validation.md, figures"
-          + (f", {Path(rrd).name}" if rrd else "") + ")")
+          + recording_note(out, rrd) + ")")
     return EXIT_OK

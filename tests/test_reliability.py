@@ -170,6 +170,10 @@ BAD_LINES: list[tuple[list[str], str]] = [
     (["reproduce", "--plant", "nope"], "invalid choice"),
     (["reproduce", "--out", "{file}"], "is not a folder"),
     (["check"], "required"),
+    (["run", "{tiny}", "--loop", "jsbsim"], "needs the JSBSim plant"),
+    (["montecarlo", "{tiny}", "--plant", "reduced", "--loop", "jsbsim"], "needs the JSBSim"),
+    (["compare", "{json}", "{json}", "--max-rows", "-1"], "--max-rows -1"),
+    (["validate", "--scenario", "{tiny}", "--integrators", "0,1"], "each is 1-5"),
 ]
 
 

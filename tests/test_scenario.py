@@ -82,6 +82,8 @@ value = 1.0
      "Mach 3.389 outside (0.5, 3)"),
     ("name = 'x'\n[command]\nkind = 'sine'\n[controllers.p]\nkind = 'ladrc_ppc'\n"
      "restart_on_step = true", "restart_on_step: the sine command moves every sample"),
+    ("name = 'x'\n[command]\namplitude_deg = 2\n", "command: kind is missing: say which "
+     "kind this table is (step, doublet, ramp, sine, piecewise)"),
     # an empty table: no controller to fly (montecarlo and export failed on it)
     ("name = 'x'\n[controllers]\n", "controllers: the table is empty"),
     # names that are keys of summary.json / metrics.json beside the controllers'

@@ -135,10 +135,14 @@ def add_loop_flag(p: argparse.ArgumentParser) -> None:
                         "(default: the scenario's [plant] loop, python)")
 
 
-def with_loop(sc: Scenario, loop: str | None) -> Scenario:
-    """``sc`` with ``[plant] loop`` set to ``loop`` (unchanged for None)."""
+def with_loop(sc: Scenario, loop: str | None, plant: str | None = None) -> Scenario:
+    """``sc`` with ``[plant] loop`` set to ``loop`` (unchanged for None); ``plant``: the plant
+    the command flies (``--loop jsbsim`` means nothing for the reduced model: refused)."""
     if loop is None:
         return sc
+    if loop == "jsbsim" and (plant or sc.plant.kind) == "reduced":
+        raise UsageError("--loop jsbsim: the loop inside JSBSim needs the JSBSim plant "
+                         "(--plant jsbsim); this command flies the reduced model")
     return sc.model_copy(update={"plant": sc.plant.model_copy(update={"loop": loop})})
 
 

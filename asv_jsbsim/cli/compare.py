@@ -61,6 +61,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         v = getattr(args, name)
         if v is not None and not v >= 0:
             raise UsageError(f"--{name} {v}: must be a number ≥ 0")
+    if args.max_rows < 0:
+        raise UsageError(f"--max-rows {args.max_rows}: must be ≥ 0")
     rules = [_rule(f) for f in args.field]
     default, ignore = Threshold(), [*([] if args.no_default_ignore else DEFAULT_IGNORE)]
     if args.thresholds:
@@ -72,5 +74,5 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         default.abs if args.abs is None else args.abs)
     result = compare_files(args.a, args.b, default=default, fields=rules,
                            ignore=[*ignore, *args.ignore], added_ok=args.allow_added)
-    print(result.report(max_rows=max(args.max_rows, 0)))
+    print(result.report(max_rows=args.max_rows))
     return EXIT_OK if result.ok else EXIT_DIVERGED

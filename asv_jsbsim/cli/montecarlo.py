@@ -164,7 +164,7 @@ def _recordings(args, out: Path, sc, plant: str, summary: dict, names: list[str]
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     _check_args(args)
     sc, names = scenario_and_controllers(args.scenario, args.controller)
-    sc = with_loop(sc, args.loop)
+    sc = with_loop(sc, args.loop, args.plant)
     plant = args.plant or sc.plant.kind
     out_dir = args.out if args.out is not None else Path("out") / f"{sc.name}-mc-{plant}"
     if args.scheduler and args.workers:

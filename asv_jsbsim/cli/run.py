@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     sc, names = scenario_and_controllers(args.scenario, args.controller)
-    sc = with_loop(sc, args.loop)
+    sc = with_loop(sc, args.loop, args.plant)
     plant = args.plant or sc.plant.kind
     out_dir = args.out if args.out is not None else Path("out") / f"{sc.name}-{plant}"
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim run") as out:

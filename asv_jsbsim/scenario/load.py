@@ -45,12 +45,21 @@ def shipped_scenarios() -> list[Path]:
     return sorted(scenario_dir().glob("*.toml"))
 
 
+#: The kinds of the tables chosen by a ``kind`` key, for the message when it is missing.
+_KINDS = {"command": ("step", "doublet", "ramp", "sine", "piecewise")}
+
+
 def format_validation_error(err: ValidationError) -> list[str]:
     out = []
     for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"] if p not in ("step", "doublet", "ramp", "sine",
-                                                             "piecewise")) or "(top level)"
+        loc = ".".join(str(p) for p in e["loc"] if p not in _KINDS["command"]) or "(top level)"
         msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "union_tag_not_found":  # pydantic: "Unable to extract tag using ..."
+            tags = (e.get("ctx") or {}).get("discriminator", "'kind'").strip("'")
+            msg = f"{tags} is missing: say which kind this table is"
+            kinds = _KINDS.get(loc.split(".")[-1])
+            if kinds:
+                msg += f" ({', '.join(kinds)})"
         out.append(f"{loc}: {msg}" + (f" (got {e['input']!r})" if e["type"] in (
             "extra_forbidden", "literal_error") else ""))
     return out

@@ -154,3 +154,19 @@ def test_run_stock_cli_flags(tmp_path, monkeypatch):
     with pytest.raises(JSBSimError, match=r"timeout of 0\.5 s"):
         run_stock_cli(exp, str(slow), timeout_s=0.5)
     assert time.monotonic() - t0 < 10
+
+
+def test_an_export_onto_its_own_aircraft_root_is_refused(tmp_path, capsys, monkeypatch):
+    """--out at the JSBSim root that holds the source aircraft: the copy would replace it."""
+    import shutil
+
+    from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
+
+    monkeypatch.setenv(ROOT_ENV, str(jsbsim_root()))  # (--aircraft-root sets it; undone after)
+
+    shutil.copytree(jsbsim_root() / "aircraft" / "asv", tmp_path / "aircraft" / "asv")
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    assert main(["--aircraft-root", str(tmp_path), "export", "case1_nominal", "--out",
+                 str(tmp_path), "--overwrite"]) == 2
+    assert "would overwrite its source aircraft" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before

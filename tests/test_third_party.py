@@ -113,3 +113,28 @@ def test_a_stock_flight_that_starts_outside_the_envelope_is_refused_before_flyin
     err = capsys.readouterr().err
     assert rc == 2 and "starts outside the flight envelope (Mach = 0.45 outside (0.5, 10))" in err
     assert not out.exists()
+
+
+def test_installing_onto_the_source_is_refused_and_the_source_stays(tmp_path, capsys):
+    """A destination root that holds the source aircraft itself: the copy would replace the
+    source (it was removed first, then the copy failed: the user's aircraft was gone)."""
+    import shutil
+
+    from asv_jsbsim.errors import ConfigurationError
+    from asv_jsbsim.plants.jsbsim.system import HostInterface, install
+    from asv_jsbsim.resources import jsbsim_root
+
+    shutil.copytree(jsbsim_root() / "aircraft" / "asv", tmp_path / "aircraft" / "asv")
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    host = HostInterface(applied="fcs/elevator-pos-norm", command="fcs/elevator-cmd-norm")
+    for dest in (tmp_path, tmp_path / "aircraft" / "asv" / "inner"):
+        with pytest.raises(ConfigurationError, match="would overwrite its source"):
+            install(tmp_path, "asv", dest, host=host)
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    # the stock command on a source inside its own output folder: exit 2, source kept
+    src = tmp_path / "o" / "jsbsim"
+    shutil.copytree(stock_root() / "aircraft" / "Concorde", src / "aircraft" / "Concorde")
+    assert main(["stock", "Concorde", "--source", str(src), "--out", str(tmp_path / "o"),
+                 "--rerun", "off"]) == 2
+    assert "would overwrite its source" in capsys.readouterr().err
+    assert (src / "aircraft" / "Concorde" / "Concorde.xml").is_file()

@@ -125,6 +125,10 @@ def _copy_aircraft(src: Path, dest: Path, edit) -> None:
     """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
     ``dest`` appears only complete."""
     check_no_link(dest)
+    real, source = dest.resolve(), src.resolve()
+    if real == source or real.is_relative_to(source) or source.is_relative_to(real):
+        raise UsageError(f"the export's copy {dest} would overwrite its source aircraft {src}; "
+                         "choose another --out")
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
     try:

@@ -21,7 +21,7 @@ from ...control.controllers import ActuatorLimits
 from ...errors import ConfigurationError, JSBSimError, TrimError, UnknownPerturbationError
 from ...units import DEG, FT
 from ..base import Sample
-from .system import HostInterface, install
+from .system import HostInterface, check_destination, install
 
 __all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "stock_root"]
 
@@ -127,6 +127,7 @@ class StockAircraftPlant:
         #: the host property the LESO is fed with (read by the loop inside JSBSim)
         self.applied_property = self.host.interface.applied
         self._systems: dict[str, str] = {}
+        check_destination(self.source, aircraft, self.dest)  # before anything is removed
         copy = self.dest / "aircraft" / aircraft
         #: the outermost folder of the copy's path that the installation creates
         self._created = next((d for d in (self.dest, copy.parent, copy) if not d.exists()),

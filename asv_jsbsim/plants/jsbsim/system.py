@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import atexit
 import hashlib
+import os
 import re
 import shutil
 import tempfile
@@ -18,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from ...errors import JSBSimError
-from ...files import write_text
+from ...errors import ConfigurationError, JSBSimError
+from ...files import PARTIAL_SUFFIX, note_partial, write_text
 from ..vehicle import aircraft_dir
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "SCENARIO_SYSTEM",
     "HostInterface",
     "P",
+    "check_destination",
     "include_systems",
     "install",
     "scenario_root",
@@ -143,27 +145,51 @@ def include_systems(main_xml: Path, names: list[str], *, before: str | None) -> 
     write_text(main_xml, text[: match.start()] + lines + text[match.start():])
 
 
+def check_destination(src_root: Path, aircraft: str, dest_root: Path) -> tuple[Path, Path]:
+    """(source folder, copy folder) of installing ``aircraft`` from ``src_root`` into
+    ``dest_root``; refuses a copy that is the source, inside it or around it."""
+    src = aircraft_dir(aircraft, src_root).resolve()
+    dest = Path(dest_root) / "aircraft" / aircraft
+    real = dest.resolve()
+    if real == src or real.is_relative_to(src) or src.is_relative_to(real):
+        raise ConfigurationError(
+            f"installing {aircraft!r} into {dest} would overwrite its source {src}; give a "
+            "destination root of its own")
+    return src, dest
+
+
 def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterface,
             metrics: bool = True, systems: Mapping[str, str] | None = None) -> Path:
     """Copy ``src_root/aircraft/<aircraft>`` to ``dest_root/aircraft/<aircraft>`` and install the
     ladrc-ppc system (and ladrc-metrics) into the copy, with ``host``'s interface names, before
     the aircraft's first system / flight-control element. ``systems`` (name → XML text) are
     installed before the controller (e.g. a scenario's command). Returns the copy's folder.
-    The source folder is not touched."""
-    src = aircraft_dir(aircraft, src_root)
-    dest = Path(dest_root) / "aircraft" / aircraft
-    if dest.exists():
-        shutil.rmtree(dest)
-    shutil.copytree(src, dest)
-    (dest / "Systems").mkdir(exist_ok=True)
-    names = []
-    for name, text in (systems or {}).items():
-        write_text(dest / "Systems" / f"{name}.xml", text)
-        names.append(name)
-    for name in (CONTROLLER_SYSTEM, METRICS_SYSTEM) if metrics else (CONTROLLER_SYSTEM,):
-        write_text(dest / "Systems" / f"{name}.xml", system_text(name, host))
-        names.append(name)
-    include_systems(dest / f"{aircraft}.xml", names, before=None)
+    The source folder is not touched: a destination that is the source, or inside it, or
+    holds it, is refused; the copy is built beside the destination and replaces an earlier
+    one only when complete."""
+    src, dest = check_destination(src_root, aircraft, dest_root)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{aircraft}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
+    try:
+        note_partial(tmp)
+        shutil.copytree(src, tmp, dirs_exist_ok=True)
+        (tmp / "Systems").mkdir(exist_ok=True)
+        names = []
+        for name, text in (systems or {}).items():
+            write_text(tmp / "Systems" / f"{name}.xml", text)
+            names.append(name)
+        for name in (CONTROLLER_SYSTEM, METRICS_SYSTEM) if metrics else (CONTROLLER_SYSTEM,):
+            write_text(tmp / "Systems" / f"{name}.xml", system_text(name, host))
+            names.append(name)
+        include_systems(tmp / f"{aircraft}.xml", names, before=None)
+        if dest.is_dir() and not dest.is_symlink():
+            shutil.rmtree(dest)
+        elif dest.exists() or dest.is_symlink():
+            dest.unlink()
+        os.replace(tmp, dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     return dest
 
 

@@ -347,3 +347,42 @@ def test_a_failed_reset_leaves_a_plant_that_the_next_reset_rebuilds(monkeypatch)
         p.reset()
     s = p.reset()
     assert s.theta == 0.0 and p.step(0.1).t == pytest.approx(p.h)
+
+
+def test_an_fdm_whose_set_up_failed_or_whose_flight_ended_non_finite_is_not_recycled(
+        monkeypatch):
+    """A trim at a NaN altitude leaves JSBSim's atmosphere in a state its reset does not undo
+    (every later plant of the process failed its trim at "h = nan"): such an FDM, and one that
+    flew into non-finite states, is dropped; the next plant loads a new one and flies as a
+    fresh process does."""
+    from asv_jsbsim.control.controllers import LADRCPPC
+    from asv_jsbsim.errors import ConfigurationError, TrimError
+    from asv_jsbsim.sim.commands import Step
+    from asv_jsbsim.sim.loop import simulate
+
+    loads = _count_loads(monkeypatch)
+
+    def flight():
+        p = JSBSimPlant()
+        return simulate(p, LADRCPPC(b0=p.b0), Step(amplitude_deg=1.0), 0.3).channels
+
+    reference = flight()
+    assert len(loads) == 1
+    with pytest.raises(ConfigurationError, match="must be finite"):
+        FlightCondition(float("nan"), 1000.0)
+    bad = FlightCondition(12_000.0, 1000.0)
+    object.__setattr__(bad, "altitude_m", float("nan"))  # past the check: the FDM sees NaN
+    with pytest.raises(TrimError):
+        JSBSimPlant(condition=bad)
+    assert len(loads) == 1  # it had the recycled FDM, now dropped
+    p = JSBSimPlant()  # a new load, not the poisoned FDM
+    assert len(loads) == 2
+    p.set_perturbation("qdot_disturbance_deg_s2", float("nan"))
+    for _ in range(3):
+        p.step(0.0)
+    assert not math.isfinite(p.step(0.0).theta)
+    p.reset()  # its non-finite FDM is dropped: a new load
+    assert len(loads) == 3
+    again = flight()
+    for name in reference:
+        assert np.array_equal(reference[name], again[name], equal_nan=True), name

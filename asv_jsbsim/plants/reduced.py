@@ -36,8 +36,17 @@ __all__ = ["FlightCondition", "ReducedPitchModel", "about_trim", "control_effect
 
 @dataclass(frozen=True)
 class FlightCondition:
+    """Geometric altitude (m) and true airspeed (m/s) of the flight: finite, speed > 0."""
+
     altitude_m: float
     speed_mps: float
+
+    def __post_init__(self) -> None:
+        h, v = self.altitude_m, self.speed_mps
+        if not (isinstance(h, int | float) and isinstance(v, int | float) and math.isfinite(h)
+                and math.isfinite(v) and v > 0):
+            raise ConfigurationError(f"flight condition: altitude {h!r} m and speed {v!r} m/s "
+                                     "must be finite numbers, the speed > 0")
 
     @property
     def rho(self) -> float:

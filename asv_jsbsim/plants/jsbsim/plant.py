@@ -15,6 +15,7 @@ that actually drove each frame of the interval just simulated (JSBSim's own
 
 from __future__ import annotations
 
+import math
 import weakref
 from pathlib import Path
 
@@ -120,7 +121,18 @@ class JSBSimPlant:
         self._release()
         fdm, token = acquire_fdm(self.dt, flat_earth=self.flat_earth, root=self.root,
                                  name=self.aircraft)
+        try:
+            sample = self._set_up(fdm)
+        except BaseException:
+            # a set-up that failed (a trim that did not converge) may leave JSBSim's models in
+            # a state its own reset does not undo: this FDM is dropped, never recycled
+            self._release()
+            raise
         self._lease = weakref.finalize(self, release_fdm, fdm, token)
+        return sample
+
+    def _set_up(self, fdm) -> Sample:
+        """Initial conditions, trim, perturbations and property handles on ``fdm``."""
         set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps, root=self.root,
                       name=self.aircraft)
         for name, value in self.ablation.items():
@@ -167,12 +179,23 @@ class JSBSimPlant:
         taken from it (``props``, :meth:`node`) must not be used afterwards: another plant may
         fly it. Until a reset succeeds, the plant has no FDM (the next reset builds one)."""
         self._fresh = False
-        if self._lease is not None:
-            self.fdm = self.props = self.r = self.cmd = self._get = None
-            self._cmd_set = self._run = self._pos_get = self._theta = self._q = None
-            self._alpha = self._mach = self._alt = None
-            self._lease()
-            self._lease = None
+        lease, self._lease = self._lease, None
+        if lease is not None and not self._healthy():
+            lease.detach()  # a flight that ended non-finite: not recycled
+            lease = None
+        self.fdm = self.props = self.r = self.cmd = self._get = None
+        self._cmd_set = self._run = self._pos_get = self._theta = self._q = None
+        self._alpha = self._mach = self._alt = None
+        if lease is not None:
+            lease()
+
+    def _healthy(self) -> bool:
+        """The state of the current FDM is finite (attitude, rate, α, Mach, altitude)."""
+        try:
+            return all(math.isfinite(self._get[k]()) for k in ("theta", "q", "alpha", "mach",
+                                                                "h"))
+        except (TypeError, KeyError):  # no handles: a set-up that did not get that far
+            return False
 
     def _apply_after_trim(self) -> None:
         """``ablation_after_trim`` switches: the trim is the full-physics one and each switch

@@ -377,9 +377,10 @@ def test_an_fdm_whose_set_up_failed_or_whose_flight_ended_non_finite_is_not_recy
     assert len(loads) == 1  # it had the recycled FDM, now dropped
     p = JSBSimPlant()  # a new load, not the poisoned FDM
     assert len(loads) == 2
-    p.set_perturbation("qdot_disturbance_deg_s2", float("nan"))
+    with pytest.raises(ConfigurationError, match="expected finite numbers"):
+        p.set_perturbation("qdot_disturbance_deg_s2", float("nan"))
     for _ in range(3):
-        p.step(0.0)
+        p.step(float("nan"))  # (a NaN command: JSBSim's state turns non-finite)
     assert not math.isfinite(p.step(0.0).theta)
     p.reset()  # its non-finite FDM is dropped: a new load
     assert len(loads) == 3

@@ -267,3 +267,61 @@ def test_a_controller_sampled_at_another_rate_than_the_plant_is_refused(case1_co
     plant = ReducedPitchModel(load_vehicle(), case1_condition, h=1e-3)
     with pytest.raises(ConfigurationError, match="same h"):
         simulate(plant, LADRC(plant.b0, h=2e-3), Step(), 0.1)
+
+
+@pytest.mark.parametrize("bad, match", [
+    (lambda p, c: dict(controller=LADRCPPC(p.b0, h=2e-3)), "samples every 0.002 s"),
+    (lambda p, c: dict(duration_s=float("nan")), "expected a finite number"),
+    (lambda p, c: dict(duration_s=float("inf")), "expected a finite number"),
+    (lambda p, c: dict(command=np.r_[np.ones(50), np.nan, np.ones(49)]), "non-finite"),
+    (lambda p, c: dict(command=np.ones(7)), "expected \\(100,\\)"),
+    (lambda p, c: dict(command=None), "expected a profile"),
+])
+@pytest.mark.parametrize("loop", ["python", "jsbsim"])
+def test_inputs_a_run_cannot_fly_are_refused_by_both_loops(stub_vehicle, loop, bad, match):
+    """The loop inside JSBSim checks what the Python loop checks: a controller sampling at
+    another h flew with wrong gains there (AV 0.456 deg instead of 0.086, status ok); a NaN in a
+    command array reached ACC as NaN; NaN durations raised NumPy's errors."""
+    from asv_jsbsim.errors import ConfigurationError
+    from asv_jsbsim.sim.inside import simulate_inside
+
+    plant = JSBSimPlant() if loop == "jsbsim" else ReducedPitchModel(stub_vehicle)
+    args = dict(controller=LADRCPPC(plant.b0), command=Step(amplitude_deg=1.0), duration_s=0.1)
+    args |= bad(plant, args["controller"])
+    if loop == "jsbsim" and isinstance(args["command"], np.ndarray | None):
+        match = "needs a command profile"
+    fly = simulate_inside if loop == "jsbsim" else simulate
+    with pytest.raises(ConfigurationError, match=match):
+        fly(plant, args["controller"], args["command"], args["duration_s"])
+
+
+def test_events_and_envelopes_with_non_finite_values_are_refused():
+    from asv_jsbsim.errors import ConfigurationError
+
+    for t, v in ((float("nan"), 1.0), (1.0, float("nan")), (-1.0, 1.0), (1.0, float("inf"))):
+        with pytest.raises(ConfigurationError, match="event"):
+            Event(t, "rho_scale", v)
+    for kw in ({"max_abs_alpha_deg": float("nan")}, {"max_abs_q_deg_s": -1.0},
+               {"mach_range": (2.0, 1.0)}, {"altitude_range_m": (0.0, float("inf"))}):
+        with pytest.raises(ConfigurationError, match="envelope"):
+            Envelope(**kw)
+
+
+def test_a_failed_start_of_the_loop_inside_leaves_the_plant_usable(monkeypatch):
+    """A reset that fails after the loop inside switched the plant to its generated aircraft
+    copy: the plant goes back to the shipped aircraft, and the Python loop flies it."""
+    from asv_jsbsim.errors import TrimError
+    from asv_jsbsim.sim.inside import simulate_inside
+
+    p = JSBSimPlant()
+    real = JSBSimPlant.reset
+
+    def fail(self):
+        raise TrimError("trim failed (test)")
+
+    monkeypatch.setattr(JSBSimPlant, "reset", fail)
+    with pytest.raises(TrimError):
+        simulate_inside(p, LADRCPPC(p.b0), Step(amplitude_deg=1.0, start_s=0.05), 0.1)
+    monkeypatch.setattr(JSBSimPlant, "reset", real)
+    assert p.root is None
+    assert simulate(p, LADRCPPC(p.b0), Step(amplitude_deg=1.0), 0.1).status[0].ok

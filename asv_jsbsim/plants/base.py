@@ -12,8 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
 from ..control.controllers import ActuatorLimits
-from ..errors import UnknownPerturbationError
+from ..errors import ConfigurationError, UnknownPerturbationError
 
 __all__ = ["PERTURBATIONS", "Plant", "PlantWrapper", "Sample", "check_perturbation"]
 
@@ -133,8 +135,16 @@ class PlantWrapper:
         return getattr(self.plant, name)
 
 
-def check_perturbation(name: str) -> None:
-    """Raise a clear error for an unknown perturbation name."""
+def check_perturbation(name: str, value=None) -> None:
+    """Raise a clear error for an unknown perturbation name, or a value (one or one per run)
+    that is not finite."""
     if name not in PERTURBATIONS:
         known = ", ".join(sorted(PERTURBATIONS))
         raise UnknownPerturbationError(f"unknown perturbation {name!r}; known: {known}")
+    if value is not None:
+        try:
+            finite = bool(np.all(np.isfinite(np.asarray(value, float))))
+        except (TypeError, ValueError):
+            finite = False
+        if not finite:
+            raise ConfigurationError(f"perturbation {name} = {value!r}: expected finite numbers")

@@ -104,7 +104,7 @@ class ReducedPitchModel:
         self._initial = (theta0_deg, q0_deg_s)
         self._nominal = dict(PERTURBATIONS)
         for name, value in (perturbations or {}).items():
-            check_perturbation(name)
+            check_perturbation(name, value)
             self._nominal[name] = value
         self.reset()
 
@@ -126,7 +126,7 @@ class ReducedPitchModel:
         return self._sample(self.delta)
 
     def set_perturbation(self, name: str, value) -> None:
-        check_perturbation(name)
+        check_perturbation(name, value)
         self.p[name] = self._per_run(value)
         self._refresh()
 

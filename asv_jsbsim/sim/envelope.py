@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import ConfigurationError
 from ..plants.base import Sample
 
 __all__ = ["DEFAULT_ENVELOPE", "Envelope"]
@@ -20,6 +21,18 @@ class Envelope:
     max_abs_alpha_deg: float = 30.0
     mach_range: tuple[float, float] = (0.5, 10.0)
     altitude_range_m: tuple[float, float] = (0.0, 40_000.0)
+
+    def __post_init__(self) -> None:
+        for name in ("max_abs_theta_deg", "max_abs_q_deg_s", "max_abs_alpha_deg"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigurationError(f"envelope {name} = {v!r}: expected a finite limit > 0")
+        for name in ("mach_range", "altitude_range_m"):
+            v = getattr(self, name)
+            if not (len(v) == 2 and all(isinstance(x, int | float) and math.isfinite(x)
+                                        for x in v) and v[0] < v[1]):
+                raise ConfigurationError(f"envelope {name} = {v!r}: expected (low, high), "
+                                         "finite, low < high")
 
     def violation(self, s: Sample) -> str | None:
         """Why the single-run sample ``s`` is outside the envelope, or None if it is inside."""

@@ -21,7 +21,16 @@ from ..errors import ConfigurationError, FunnelError
 from ..plants.base import PlantWrapper, Sample
 from ..units import DEG
 from .envelope import DEFAULT_ENVELOPE, Envelope
-from .loop import BASE_CHANNELS, OK, Event, Observer, RunResult, RunStatus, store_rows
+from .loop import (
+    BASE_CHANNELS,
+    OK,
+    Event,
+    Observer,
+    RunResult,
+    RunStatus,
+    samples_of,
+    store_rows,
+)
 from .metrics import (
     CT_HOLD_SAMPLES,
     CT_LOOSE_TOLERANCE_DEG,
@@ -109,14 +118,16 @@ def simulate_inside(plant: Any, controller: Any, command: Any, duration_s: float
     P = _props()
     plant = _jsbsim_plant(plant)
     h, m = plant.h, plant.frames
-    n = round(duration_s / h)
-    if n < 1:
-        raise ConfigurationError(f"duration {duration_s} s is shorter than one sample period {h} s")
+    n = samples_of(plant, controller, duration_s)
     profile, scale = split_scaled(command)
     system = scenario_system(profile, scale != 1.0, events, PROPERTY_OF, check_perturbation)
     plant.use_systems({} if system is None else {"ladrc_scenario": system})
     plant.record_extras = bool(record or observers)
-    s0 = plant.reset()
+    try:
+        s0 = plant.reset()
+    except BaseException:
+        plant.use_systems({})  # the plant's next flight loads the aircraft as it is
+        raise
     r0 = float(profile.sample(np.zeros(1))[0]) * scale
     controller.reset(0.0, r0, 0.0)  # the Python controller's own checks (funnel at t = 0)
     settings = controller_properties(controller, plant.fin_limits(), m)

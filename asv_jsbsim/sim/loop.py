@@ -25,7 +25,8 @@ from ..plants.base import Plant, Sample
 from .envelope import DEFAULT_ENVELOPE, Envelope
 from .metrics import MetricAccumulator, Metrics, ScalarMetricAccumulator
 
-__all__ = ["BASE_CHANNELS", "OK", "Event", "Observer", "RunResult", "RunStatus", "simulate"]
+__all__ = ["BASE_CHANNELS", "OK", "Event", "Observer", "RunResult", "RunStatus", "command_samples",
+           "samples_of", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,13 @@ class Event:
     t_s: float
     name: str
     value: float
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.t_s, int | float) and math.isfinite(self.t_s) and self.t_s >= 0
+                and np.all(np.isfinite(np.asarray(self.value, float)))):
+            raise ConfigurationError(f"event {self.name!r} at t = {self.t_s!r} s, value "
+                                     f"{self.value!r}: the time must be finite and >= 0, the "
+                                     "value finite")
 
 
 @dataclass(frozen=True)
@@ -155,16 +163,9 @@ def simulate(
     batch keeps the other runs going and flags the diverged ones.
     """
     h, n_runs = plant.h, plant.n_runs
-    n = round(duration_s / h)
-    if n < 1:
-        raise ConfigurationError(
-            f"duration {duration_s} s is shorter than one sample period {h} s")
-    if not math.isclose(controller.h, h, rel_tol=1e-9):
-        raise ConfigurationError(f"the controller samples every {controller.h} s but the plant "
-                                 f"steps {h} s: build them with the same h")
+    n = samples_of(plant, controller, duration_s)
     t = np.arange(n) * h
-    r_all = np.asarray(command.sample(t) if hasattr(command, "sample") else command, float)
-    r_all = np.broadcast_to(r_all.reshape(n, -1), (n, n_runs))
+    r_all = command_samples(command, t, n_runs)
     if hasattr(plant, "record_extras"):
         plant.record_extras = bool(record or observers)
     s = plant.reset()
@@ -185,6 +186,46 @@ def simulate(
     if progress is not None:
         progress(n, n)
     return result
+
+
+def samples_of(plant, controller, duration_s: float) -> int:
+    """The samples of a run of ``duration_s`` (checked: finite, at least one sample, the
+    controller sampling at the plant's h)."""
+    h = plant.h
+    if not (isinstance(duration_s, int | float) and math.isfinite(duration_s)):
+        raise ConfigurationError(f"duration {duration_s!r} s: expected a finite number")
+    n = round(duration_s / h)
+    if n < 1:
+        raise ConfigurationError(
+            f"duration {duration_s} s is shorter than one sample period {h} s")
+    if not math.isclose(controller.h, h, rel_tol=1e-9):
+        raise ConfigurationError(f"the controller samples every {controller.h} s but the plant "
+                                 f"steps {h} s: build them with the same h")
+    return n
+
+
+def command_samples(command, t: np.ndarray, n_runs: int) -> np.ndarray:
+    """The command at the sample times ``t``, shape (n, n_runs): a profile's samples, or an
+    array of n samples (one column, or one per run); finite."""
+    n = len(t)
+    if hasattr(command, "sample"):
+        r = np.asarray(command.sample(t), float)
+    else:
+        try:
+            r = np.asarray(command, float) if command is not None else None
+        except (TypeError, ValueError):
+            r = None
+        if r is None:
+            raise ConfigurationError(f"command {type(command).__name__}: expected a profile "
+                                     "(asv_jsbsim.sim.commands) or an array of samples")
+        if r.ndim not in (1, 2) or r.shape[0] != n or (r.ndim == 2
+                                                       and r.shape[1] not in (1, n_runs)):
+            per_run = f" or ({n}, {n_runs})" if n_runs > 1 else ""
+            raise ConfigurationError(f"command array of shape {r.shape}: expected ({n},) or "
+                                     f"({n}, 1){per_run} samples")
+    if not np.all(np.isfinite(r)):
+        raise ConfigurationError("the command has non-finite samples (NaN or inf)")
+    return np.broadcast_to(r.reshape(n, -1), (n, n_runs))
 
 
 def _due_events(plant, pending, ev: int, tk: float) -> int:

@@ -20,7 +20,7 @@ import weakref
 from pathlib import Path
 
 from ...control.controllers import ActuatorLimits
-from ...errors import ConfigurationError
+from ...errors import ConfigurationError, JSBSimError
 from ...units import DEG, FT
 from ..base import PERTURBATIONS, Sample, check_perturbation
 from ..reduced import FlightCondition
@@ -97,7 +97,7 @@ class JSBSimPlant:
         self.ablation_after_trim = dict(ablation_after_trim or {})
         self._nominal = dict(PERTURBATIONS)
         for name, value in (perturbations or {}).items():
-            check_perturbation(name)
+            check_perturbation(name, value)
             self._nominal[name] = float(value)
         #: read the plant-specific channels (``Sample.extras``) each sample; the loop turns this
         #: off for runs that record nothing (Monte Carlo), saving ~10 property reads a sample
@@ -214,7 +214,7 @@ class JSBSimPlant:
             self.props.node("fcs/elevator-rate-limit-deg_sec").set_double_value(float(rate))
 
     def set_perturbation(self, name: str, value) -> None:
-        check_perturbation(name)
+        check_perturbation(name, value)
         self._fresh = False
         prop, factor = PROPERTY_OF[name]
         v = float(value if not hasattr(value, "__len__") else value[0])
@@ -273,6 +273,9 @@ class JSBSimPlant:
 
     def node(self, name: str):
         """The JSBSim property node ``name`` (``get_double_value``/``set_double_value``)."""
+        if self.fdm is None:
+            raise JSBSimError("this JSBSim plant has no FDM (its last reset failed); reset() "
+                              "builds one")
         node = self.fdm.get_property_manager().get_node(name)
         if node is None:
             raise KeyError(f"JSBSim property not found: {name}")
@@ -281,7 +284,7 @@ class JSBSimPlant:
     def fin_limits(self) -> tuple[float, float, float | None]:
         """The fin's travel (absolute, deg) and slew rate (deg/s; None with the ideal actuator),
         as :meth:`actuator_limits` has them before the trim elevator is subtracted."""
-        node = self.props.node
+        node = self.node
         lim = node("fcs/elevator-limit-deg").get_double_value()
         ideal = node(IDEAL_ACTUATOR).get_double_value() != 0.0
         rate = None if ideal else node("fcs/elevator-rate-limit-deg_sec").get_double_value()

@@ -20,6 +20,7 @@ __all__ = [
     "JSBSimError",
     "OutputExistsError",
     "OutputLockedError",
+    "PropertyNotFoundError",
     "ScenarioError",
     "StudyError",
     "ToleranceError",
@@ -77,6 +78,13 @@ class VehicleDataError(AsvError, ValueError):
 
 class JSBSimError(AsvError, RuntimeError):
     """JSBSim could not load or initialise the aircraft."""
+
+
+class PropertyNotFoundError(JSBSimError, KeyError):
+    """A JSBSim property name the aircraft does not have (e.g. a misspelt ablation switch)."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
 
 
 class TrimError(AsvError, RuntimeError):

@@ -533,3 +533,67 @@ def test_a_symbolic_link_inside_the_output_folder_is_never_written_through(tmp_p
                        env=_env(), capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "symbolic link" in r.stderr and "Traceback" not in r.stderr
     assert (elsewhere / "pitch.png").read_text() == "important"
+
+
+# -- the Python API: a wrong argument is an AsvError naming it, never a silent wrong run ------
+def _api_cases():
+    import numpy as np
+
+    from asv_jsbsim.control.controllers import LADRC, LADRCPPC
+    from asv_jsbsim.plants.jsbsim.plant import JSBSimPlant
+    from asv_jsbsim.plants.reduced import FlightCondition
+    from asv_jsbsim.scenario.build import PlantOptions
+
+    nan = float("nan")
+    return [
+        ("LADRC('x')", lambda: LADRC("x"), "b0"),
+        ("LADRC(None)", lambda: LADRC(None), "b0"),
+        ("omega_c='10'", lambda: LADRC(-50.0, omega_c="10"), "omega_c"),
+        ("omega_c=True", lambda: LADRC(-50.0, omega_c=True), "omega_c"),
+        ("rho0=inf", lambda: LADRCPPC(-50.0, rho0=float("inf")), "rho0"),
+        ("step_threshold=nan", lambda: LADRCPPC(-50.0, step_threshold=nan), "step_threshold"),
+        ("step_threshold<0", lambda: LADRCPPC(-50.0, step_threshold=-1.0), "step_threshold"),
+        ("speed<0", lambda: FlightCondition(12_000.0, -1000.0), "speed"),
+        ("h=0", lambda: JSBSimPlant(h=0), "h = 0"),
+        ("h<0", lambda: JSBSimPlant(h=-1e-3), "h = -0.001"),
+        ("dt=nan", lambda: JSBSimPlant(dt=nan), "dt = nan"),
+        ("limit=nan", lambda: JSBSimPlant(elevator_limit_deg=nan), "elevator_limit_deg"),
+        ("rate=0", lambda: JSBSimPlant(elevator_rate_limit_deg_s=0.0), "elevator_rate"),
+        ("integrators", lambda: JSBSimPlant(integrators=(99, 99)), "integrators"),
+        ("ablation", lambda: JSBSimPlant(ablation={"bogus": 1.0}), "ablation switch 'bogus'"),
+        ("after trim", lambda: JSBSimPlant(ablation_after_trim={"bogus/x": 1.0}), "bogus/x"),
+        ("perturbation", lambda: JSBSimPlant(perturbations={"rho_scale": nan}), "rho_scale"),
+        ("delay<0", lambda: PlantOptions(input_delay_samples=-1), "input_delay_samples"),
+        ("substeps=0", lambda: PlantOptions(input_delay_s=0.002, delay_substeps=0),
+         "delay_substeps"),
+        ("delay=nan", lambda: PlantOptions(input_delay_s=np.array([0.0, nan])), "input_delay_s"),
+    ]
+
+
+@pytest.mark.parametrize("what, call, fragment", _api_cases(), ids=[c[0] for c in _api_cases()])
+def test_a_wrong_api_argument_is_an_asv_error_naming_it(what, call, fragment):
+    from asv_jsbsim.errors import AsvError
+
+    with pytest.raises(AsvError) as err:
+        call()
+    assert fragment in str(err.value)
+
+
+def test_a_metrics_only_run_refuses_exports_and_names_its_channels(tmp_path):
+    """record=False keeps no time series: an export or a plot says so (it wrote files with
+    only t_s); an unknown channel lists the recorded ones."""
+    from asv_jsbsim.errors import ConfigurationError
+    from asv_jsbsim.scenario.build import run_scenario
+    from asv_jsbsim.scenario.load import find_scenario, load_scenario
+
+    sc = load_scenario(find_scenario("case1_nominal")).model_copy(update={"duration_s": 0.05})
+    bare = next(iter(run_scenario(sc, plant="reduced", record=False).results.values()))
+    for call in (lambda: bare.write_csv(tmp_path / "x.csv"), lambda: bare.channel("theta"),
+                 lambda: bare.write_parquet(tmp_path / "x.parquet"),
+                 lambda: bare.plot(tmp_path / "fig")):
+        with pytest.raises(ConfigurationError, match="record=False"):
+            call()
+    assert not list(tmp_path.iterdir())
+    full = next(iter(run_scenario(sc, plant="reduced").results.values()))
+    with pytest.raises(ConfigurationError, match=r"no channel 'bogus'.*theta"):
+        full.channel("bogus")

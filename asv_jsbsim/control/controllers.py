@@ -95,18 +95,28 @@ class LADRC:
     leso_order: int = 3
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.b0) and self.b0 != 0):
-            raise ConfigurationError(f"b0 must be finite and non-zero (got {self.b0})")
+        if not (isinstance(self.b0, int | float) and math.isfinite(self.b0) and self.b0 != 0):
+            raise ConfigurationError(f"b0 must be a finite non-zero number (got {self.b0!r})")
         if not positive_finite(self.omega_c):
-            raise ConfigurationError(f"omega_c must be finite and > 0 (got {self.omega_c})")
+            raise ConfigurationError(f"omega_c must be finite and > 0 (got {self.omega_c!r})")
         self.kp = self.omega_c**2
         self.kd = 2.0 * self.omega_c
         self.leso = make_leso(self.leso_order, self.omega_o, self.b0, self.h,
                               self.discretisation)
         self._started = False
 
+    #: gains that may hold one value per run of a batch
+    PER_RUN: ClassVar[tuple[str, ...]] = ("b0", "omega_o", "omega_c")
+
     def reset(self, y0, r0, t0: float = 0.0) -> None:
-        """Start a run at time t0 from the measured y0 with command r0."""
+        """Start a run at time t0 from the measured y0 (one per run of a batch) with command
+        r0."""
+        runs = np.size(y0)
+        for name in self.PER_RUN:
+            size = np.size(getattr(self, name))
+            if size not in (1, runs):
+                raise ConfigurationError(f"{name} has {size} per-run values but the plant flies "
+                                         f"{runs} run(s)")
         self.leso.reset(y0)
         self._started = False
 
@@ -163,6 +173,7 @@ class LADRCPPC(LADRC):
     """
 
     has_funnel: ClassVar[bool] = True
+    PER_RUN: ClassVar[tuple[str, ...]] = ("b0", "omega_o", "omega_c", "rho0", "rho_inf", "kappa")
 
     rho0: float = 1.5
     rho_inf: float = 0.05
@@ -181,14 +192,20 @@ class LADRCPPC(LADRC):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not (np.all(np.greater(self.rho0, self.rho_inf)) and positive_finite(self.rho_inf)
-                and positive_finite(self.kappa)):
+        if not (positive_finite(self.rho0) and positive_finite(self.rho_inf)
+                and positive_finite(self.kappa) and np.all(np.greater(self.rho0, self.rho_inf))):
             raise ConfigurationError(
-                "the funnel needs rho0 > rho_inf > 0 and kappa > 0 (eq. 14)")
+                "the funnel needs finite rho0 > rho_inf > 0 and kappa > 0 (eq. 14)")
+        for name in ("clamp_margin", "yield_lambda", "step_threshold"):
+            if not isinstance(getattr(self, name), int | float):
+                raise ConfigurationError(f"{name} must be a number (got {getattr(self, name)!r})")
         if not 0 < self.clamp_margin < 1:
             raise ConfigurationError("clamp_margin must be in (0, 1)")
         if not 0 < self.yield_lambda < 1 - self.clamp_margin:
             raise ConfigurationError("yield_lambda must be in (0, 1 - clamp_margin)")
+        if not (math.isfinite(self.step_threshold) and self.step_threshold >= 0):
+            raise ConfigurationError(f"step_threshold must be finite and >= 0 (got "
+                                     f"{self.step_threshold})")
         if not (isinstance(self.saturation_samples, int) and self.saturation_samples >= 1):
             raise ConfigurationError("saturation_samples must be an integer >= 1")
         if self.kp_rule == "printed":

@@ -38,8 +38,11 @@ Discretisation = Literal["zoh", "euler"]
 
 
 def positive_finite(x) -> bool:
-    """x (a float, or a per-run array) is finite and > 0 everywhere."""
-    return bool(np.all(np.isfinite(x)) and np.all(np.asarray(x) > 0))
+    """x (a number, or a per-run array of numbers) is finite and > 0 everywhere."""
+    a = np.asarray(x)
+    if a.dtype.kind not in "iuf":  # not numbers (a string, None, a bool)
+        return False
+    return bool(a.size and np.all(np.isfinite(a)) and np.all(a > 0))
 
 
 def per_run(gains, omega_o, *args) -> tuple:

@@ -108,6 +108,8 @@ def plot_comparison(results: dict[str, RunResult], out_dir: str | Path, *,
     elevator, true f, funnel bands, tolerance lines). The log-|e1| panel shows convergence
     against the 1e-3° and 1e-6° lines (the paper's CT tolerance) and the funnels' ρ(t).
     """
+    for r in results.values():
+        r.require_channels()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     labels = _labels(results)

@@ -78,6 +78,7 @@ def tagged(results) -> Tagged:
 def write_csv(result: RunResult, path: str | Path, run: int = 0) -> None:
     """One row per sample: ``t_s`` and every recorded channel of run ``run``, columns named
     with their units (atomic)."""
+    result.require_channels()
     names = list(result.channels)
     cols = [result.t[: result.n_done]] + [result.channel(n, run) for n in names]
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
@@ -90,6 +91,8 @@ def _columns(results, run: int | None) -> dict[str, Any]:
     """Tidy columns: the tags (controller, case, plant, ...), run, t_s, then each channel; a
     ``run`` tag (an int) replaces the run's index in its batch."""
     items = tagged(results)
+    for _, r in items:
+        r.require_channels()
     tags: list[str] = []
     names: list[str] = []
     for t, r in items:

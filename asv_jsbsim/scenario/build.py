@@ -12,6 +12,8 @@ silently drop part of the scenario::
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -79,6 +81,22 @@ class PlantOptions:
     plant: Plant | None = None
     input_delay_s: Any = 0.0
     delay_substeps: int = 1
+
+    def __post_init__(self) -> None:
+        for name, lo in (("n_runs", 1), ("input_delay_samples", 0), ("delay_substeps", 1)):
+            v = getattr(self, name)
+            if not (isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= lo):
+                raise ConfigurationError(f"PlantOptions.{name} = {v!r}: expected an integer "
+                                         f">= {lo}")
+        delay = np.asarray(self.input_delay_s)
+        if delay.dtype.kind not in "iuf" or not np.all(np.isfinite(delay)) or np.any(delay < 0):
+            raise ConfigurationError(f"PlantOptions.input_delay_s = {self.input_delay_s!r}: "
+                                     "expected finite delays >= 0 (s)")
+        if self.jsbsim_dt_s is not None and not (isinstance(self.jsbsim_dt_s, int | float)
+                                                 and math.isfinite(self.jsbsim_dt_s)
+                                                 and self.jsbsim_dt_s > 0):
+            raise ConfigurationError(f"PlantOptions.jsbsim_dt_s = {self.jsbsim_dt_s!r}: "
+                                     "expected a finite step > 0 (s)")
 
 
 def flight_condition(sc: Scenario, vehicle: Vehicle | None = None) -> FlightCondition:

@@ -94,7 +94,19 @@ class RunResult:
     n_done: int = 0
 
     def channel(self, name: str, run: int = 0) -> np.ndarray:
+        """The samples flown of channel ``name`` of run ``run``."""
+        self.require_channels()
+        if name not in self.channels:
+            raise ConfigurationError(f"no channel {name!r} in this result; it has "
+                                     f"{', '.join(sorted(self.channels))}")
         return self.channels[name][: self.n_done, run]
+
+    def require_channels(self) -> None:
+        """Exports and plots need the time series: a run flown with record=False has none."""
+        if not self.channels:
+            raise ConfigurationError(f"{self.controller}: this run was flown with record=False "
+                                     "(metrics only); fly it with record=True to export or plot "
+                                     "its time series")
 
     @property
     def ok(self) -> bool:

@@ -19,7 +19,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from ...errors import JSBSimError, TrimError
+from ...errors import JSBSimError, PropertyNotFoundError, TrimError
 from ...resources import jsbsim_root
 from ...units import FT, G0, PSF, SLUG_FT3
 from ..vehicle import aircraft_dir, load_reset
@@ -128,14 +128,15 @@ class Properties:
             else:
                 self._nodes[name] = node
         if missing:
-            raise KeyError(f"JSBSim property not found: {', '.join(missing)}")
+            raise PropertyNotFoundError(f"JSBSim property not found: {', '.join(missing)}")
 
     def node(self, name: str) -> jsbsim.FGPropertyNode:
         """Node with ``get_double_value``/``set_double_value``; KeyError if not resolved."""
         try:
             return self._nodes[name]
         except KeyError:
-            raise KeyError(f"property {name!r} was not resolved by this Properties") from None
+            raise PropertyNotFoundError(f"property {name!r} was not resolved by this "
+                                        "Properties") from None
 
     def __getitem__(self, name: str) -> float:
         return self.node(name).get_double_value()

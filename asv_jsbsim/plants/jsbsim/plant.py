@@ -20,7 +20,7 @@ import weakref
 from pathlib import Path
 
 from ...control.controllers import ActuatorLimits
-from ...errors import ConfigurationError, JSBSimError
+from ...errors import ConfigurationError, JSBSimError, PropertyNotFoundError
 from ...units import DEG, FT
 from ..base import PERTURBATIONS, Sample, check_perturbation
 from ..reduced import FlightCondition
@@ -78,6 +78,18 @@ class JSBSimPlant:
         self.aircraft = aircraft
         self.condition = condition or FlightCondition(self.vehicle.cruise_altitude_m,
                                                       self.vehicle.cruise_speed_mps)
+        for name, value, lo in (("h", h, 1e-5), ("dt", h if dt is None else dt, 1e-5)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= lo):
+                raise ConfigurationError(f"{name} = {value!r} s: expected a finite step >= {lo:g}")
+        for name, value in (("elevator_limit_deg", elevator_limit_deg),
+                            ("elevator_rate_limit_deg_s", elevator_rate_limit_deg_s)):
+            if value is not None and not (isinstance(value, int | float)
+                                          and math.isfinite(value) and value > 0):
+                raise ConfigurationError(f"{name} = {value!r}: expected a finite limit > 0")
+        if integrators is not None and not (
+                len(integrators) == 2 and all(i in (1, 2, 3, 4, 5) for i in integrators)):
+            raise ConfigurationError(f"integrators {integrators!r}: two of JSBSim's 1-5 (1 Euler, "
+                                     "2 trapezoidal, 3 AB2, 4 AB3, 5 AB4)")
         self.h = float(h)
         self.dt = float(dt or h)
         ratio = self.h / self.dt
@@ -135,7 +147,11 @@ class JSBSimPlant:
         """Initial conditions, trim, perturbations and property handles on ``fdm``."""
         set_cruise_ic(fdm, self.condition.altitude_m, self.condition.speed_mps, root=self.root,
                       name=self.aircraft)
+        pm = fdm.get_property_manager()
         for name, value in self.ablation.items():
+            if pm.get_node(name) is None:  # JSBSim would create a misspelt one silently
+                raise PropertyNotFoundError(f"ablation switch {name!r}: JSBSim property not "
+                                            f"found in {self.aircraft}")
             fdm[name] = float(value)
         lim, rate = self.limits  # the scenario's fin overrides hold in the trim too
         if lim is not None:
@@ -278,7 +294,7 @@ class JSBSimPlant:
                               "builds one")
         node = self.fdm.get_property_manager().get_node(name)
         if node is None:
-            raise KeyError(f"JSBSim property not found: {name}")
+            raise PropertyNotFoundError(f"JSBSim property not found: {name}")
         return node
 
     def fin_limits(self) -> tuple[float, float, float | None]:

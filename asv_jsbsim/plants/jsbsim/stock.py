@@ -18,7 +18,13 @@ import jsbsim
 import numpy as np
 
 from ...control.controllers import ActuatorLimits
-from ...errors import ConfigurationError, JSBSimError, TrimError, UnknownPerturbationError
+from ...errors import (
+    ConfigurationError,
+    JSBSimError,
+    PropertyNotFoundError,
+    TrimError,
+    UnknownPerturbationError,
+)
 from ...units import DEG, FT
 from ..base import Sample
 from .system import HostInterface, check_destination, install
@@ -196,7 +202,7 @@ class StockAircraftPlant:
     def node(self, name: str):
         node = self.fdm.get_property_manager().get_node(name)
         if node is None:
-            raise KeyError(f"JSBSim property not found: {name}")
+            raise PropertyNotFoundError(f"JSBSim property not found: {name}")
         return node
 
     def step(self, u) -> Sample:

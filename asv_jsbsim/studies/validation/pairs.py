@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import ConfigurationError
 from ...files import write_json
 from ...output.figures import plot_poles, plot_validation
 from ...plants.actuator import Actuator
@@ -203,8 +204,8 @@ def validate_scenario(sc: Scenario, controller: str = DEFAULT_CONTROLLER,
     """Run ``controller`` in every configuration (``observers(label)`` for telemetry)."""
     cache = {} if cache is None else cache
     if controller not in sc.controllers:
-        raise KeyError(f"scenario {sc.name!r} has no controller {controller!r}; "
-                       f"it has {', '.join(sc.controllers)}")
+        raise ConfigurationError(f"scenario {sc.name!r} has no controller {controller!r}; "
+                                 f"it has {', '.join(sc.controllers)}")
     runs = {}
     for conf in configurations:
         if progress:

@@ -123,7 +123,8 @@ def plot_comparison(results: dict[str, RunResult], out_dir: str | Path, *,
         ax.set_title(f"{title} — cf. paper Fig. {figs}" if title else f"cf. paper Fig. {figs}",
                      fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:  # (a channel the plant does not record: empty)
+            ax.legend(fontsize=7)
         paths.append(save(fig, out / f"{stem}.png"))
     fig = _figure(figsize=(12, 12), layout="tight")
     axes = fig.subplots(4, 2, sharex=True)
@@ -131,7 +132,8 @@ def plot_comparison(results: dict[str, RunResult], out_dir: str | Path, *,
         _draw(ax, results, labels, stem, channel)
         ax.set_ylabel(ylabel, fontsize=8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
     axes.flat[-1].set_axis_off()
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")

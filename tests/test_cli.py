@@ -111,7 +111,7 @@ def test_unknown_controller_and_missing_file(tmp_path: Path, capsys):
                  str(tmp_path / "o"), "--rerun", "off"]) == 2
     assert "pid" in capsys.readouterr().err
     assert main(["run", str(tmp_path / "nope.toml"), "--rerun", "off"]) == 2
-    assert "cannot read" in capsys.readouterr().err
+    assert "no such file, and no shipped scenario" in capsys.readouterr().err
 
 
 def test_scenarios_lists_shipped_with_purpose(capsys):
@@ -149,3 +149,15 @@ def test_a_recording_saved_elsewhere_is_not_listed_as_in_the_output_folder(tmp_p
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last == (f"wrote 2 files to {tmp_path / 'o'}: metrics.json, timeseries.parquet; and "
                     f"{rrd}") and rrd.is_file()
+
+
+def test_the_files_reproduce_says_it_wrote_are_the_files_it_wrote(tmp_path: Path, capsys):
+    """Its closing count once included the hidden list of written files."""
+    import re
+
+    out = tmp_path / "r"
+    assert main(["reproduce", "--plant", "reduced", "--rerun", "off", "--timeseries", "off",
+                 "--out", str(out)]) == 0
+    n = int(re.search(r"wrote (\d+) files", capsys.readouterr().out).group(1))
+    assert n == sum(1 for p in out.rglob("*") if p.is_file() and not p.name.startswith("."))
+    assert (out / ".asv-jsbsim-files").is_file()

@@ -80,6 +80,7 @@ def test_thresholds_file_and_jsonl(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args", [["--field", "nothing"], ["--rel", "-1"],
+                                  ["--abs", "inf"], ["--rel", "nan"],
                                   ["--thresholds", "missing.toml"]])
 def test_bad_input_exits_2(tmp_path, capsys, args):
     a = _write(tmp_path / "a.json", A)
@@ -178,3 +179,12 @@ def test_a_wrongly_typed_fields_entry_is_a_problem(tmp_path, capsys, text):
     assert main(["compare", a, a, "--thresholds", str(t)]) == 2
     err = capsys.readouterr().err
     assert "fields: expected a table" in err and str(t) in err
+
+
+def test_a_folder_or_a_binary_file_is_named_as_such(tmp_path, capsys):
+    (tmp_path / "run1").mkdir()
+    (tmp_path / "pitch.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    for bad, says in (("run1", "is a folder"), ("pitch.png", "not a text file")):
+        assert main(["compare", str(tmp_path / bad), str(tmp_path / bad)]) == 2
+        err = capsys.readouterr().err
+        assert says in err and "Errno" not in err and "codec" not in err

@@ -308,7 +308,7 @@ def test_cli_bad_runs_exit_2(tmp_path: Path, capsys, runs):
 
 def test_cli_unknown_scenario_exit_2(tmp_path: Path, capsys):
     assert main(["montecarlo", "no_such_scenario", "--out", str(tmp_path / "o")]) == 2
-    assert "cannot read" in capsys.readouterr().err
+    assert "no shipped scenario of that name" in capsys.readouterr().err
 
 
 def test_cli_study_interrupt_resume_and_summary(tmp_path: Path, capsys, monkeypatch):

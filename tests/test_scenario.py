@@ -102,7 +102,7 @@ def test_individual_errors(tmp_path: Path, text: str, fragment: str | None):
 
 
 def test_unreadable_and_non_table(tmp_path: Path):
-    with pytest.raises(ScenarioError, match="cannot read"):
+    with pytest.raises(ScenarioError, match="no such file, and no shipped scenario"):
         load_scenario(tmp_path / "missing.toml")
     (tmp_path / "bin.toml").write_bytes(b"\xff\xfe\x00")
     with pytest.raises(ScenarioError):

@@ -59,8 +59,8 @@ def _rule(text: str) -> tuple[str, Threshold]:
 def cmd_compare(args: argparse.Namespace) -> int:
     for name in ("rel", "abs"):
         v = getattr(args, name)
-        if v is not None and not v >= 0:
-            raise UsageError(f"--{name} {v}: must be a number ≥ 0")
+        if v is not None and not 0 <= v < float("inf"):
+            raise UsageError(f"--{name} {v}: must be a finite number ≥ 0")
     if args.max_rows < 0:
         raise UsageError(f"--max-rows {args.max_rows}: must be ≥ 0")
     rules = [_rule(f) for f in args.field]

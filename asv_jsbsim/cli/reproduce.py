@@ -64,7 +64,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             raise
         rrd = tel.close() if tel else None
     print(print_tables(report, plants))
-    n = sum(1 for p in out.rglob("*") if p.is_file())
+    n = sum(1 for p in out.rglob("*") if p.is_file() and not p.name.startswith("."))
     print(f"\nwrote {n} files to {out} (reproduction.json, reproduction.md, time series, "
           "figures per case and plant" + recording_note(out, rrd) + ")")
     return EXIT_OK

@@ -77,14 +77,21 @@ def cmd_tune(args: argparse.Namespace) -> int:
     if not 0 < args.noise <= 1.0:
         raise UsageError(f"--noise must be in (0, 1] deg (got {args.noise})")
     sc, names = scenario_and_controllers(args.scenario, args.controller.split(","))
+    grid, jsbsim_grid = _grid(args, TuneGrid()), _grid(args, JSBSIM_GRID)
+    top = max(max(grid.rho_inf), max(jsbsim_grid.rho_inf))
+    for name in names:
+        c = sc.controllers[name]
+        if c.kind == "ladrc_ppc" and top >= c.rho0:
+            raise UsageError(f"rho_inf {top:g} (--rho-inf): the funnel of {name} needs "
+                             f"rho_inf < rho0 = {c.rho0:g} deg (eq. 14)")
     if args.leso_order is not None:
         sc = with_leso_order(sc, args.leso_order)
     plants = ["reduced", "jsbsim"] if args.plant == "both" else [args.plant]
     out_dir = args.out or Path(f"out/tune-{sc.name}")
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim tune") as out:
         t0 = time.perf_counter()
-        result = tune(sc, plants, names, grid=_grid(args, TuneGrid()),
-                      jsbsim_grid=_grid(args, JSBSIM_GRID), noise_std_deg=args.noise,
+        result = tune(sc, plants, names, grid=grid, jsbsim_grid=jsbsim_grid,
+                      noise_std_deg=args.noise,
                       workers=args.workers, jsbsim_substeps=args.jsbsim_substeps,
                       progress=log.info)
         doc = write_report(result, out)

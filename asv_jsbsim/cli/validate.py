@@ -116,7 +116,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     print(ablation_table(report["scenarios"]))
     for line in report["summary"]:
         print("\n" + line)
-    n = sum(1 for p in out.iterdir() if p.is_file())
+    n = sum(1 for p in out.iterdir() if p.is_file() and not p.name.startswith("."))
     print(f"\nwrote {n} files to {out} (validation.json, validation.md, figures"
           + recording_note(out, rrd) + ")")
     return EXIT_OK

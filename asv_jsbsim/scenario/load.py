@@ -115,8 +115,14 @@ def load_scenario(path: str | Path) -> Scenario:
             raise ScenarioError(str(p), [f"the file is larger than {MAX_FILE_BYTES} bytes; "
                                          "a scenario is a short TOML file"])
         text = raw.decode("utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ScenarioError(str(p), [f"cannot read the file: {err}"]) from None
+    except FileNotFoundError:
+        raise ScenarioError(str(p), ["no such file, and no shipped scenario of that name "
+                                     "(`asv-jsbsim scenarios` lists them)"]) from None
+    except UnicodeDecodeError:
+        raise ScenarioError(str(p), ["cannot read the file: it is not UTF-8 text (a scenario "
+                                     "is a TOML file)"]) from None
+    except OSError as err:
+        raise ScenarioError(str(p), [f"cannot read the file: {err.strerror or err}"]) from None
     nested = _nesting_problem(text)
     if nested:
         raise ScenarioError(str(p), [f"(top level): {nested}"])

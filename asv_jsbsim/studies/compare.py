@@ -211,8 +211,13 @@ def load_result(path: str | Path) -> Any:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise UsageError(f"{p}: file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise UsageError(f"{p}: cannot read it: {err}") from None
+    except IsADirectoryError:
+        raise UsageError(f"{p}: is a folder; give a result file (metrics.json, summary.json, "
+                         "results.jsonl, ...)") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{p}: not a text file; give a JSON or JSONL result file") from None
+    except OSError as err:
+        raise UsageError(f"{p}: cannot read it: {err.strerror or err}") from None
     try:
         if p.suffix == ".jsonl":
             return [json.loads(line) for line in text.splitlines() if line.strip()]

@@ -93,3 +93,11 @@ def test_init_check_run(tmp_path: Path, capsys, monkeypatch):
     (tmp_path / "mine.toml").write_text(text.replace("duration_s = 4.0", "duration_s = 0.3"))
     assert main(["run", "mine.toml", "--plant", "reduced", "--rerun", "off"]) == 0
     assert (tmp_path / "out" / "mine-reduced" / "metrics.json").is_file()
+
+
+def test_init_with_a_file_name_writes_that_file(tmp_path: Path, monkeypatch):
+    """`init mine.toml` writes mine.toml named "mine" (it wrote mine.toml.toml)."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", "mine.toml"]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["mine.toml"]
+    assert 'name = "mine"' in (tmp_path / "mine.toml").read_text()

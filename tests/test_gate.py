@@ -64,6 +64,10 @@ def test_tolerance_bounds_magnitude_or_range():
     band = Tolerance(-0.6, "r", min=-0.8)
     assert band.allows(-0.7) and band.excess(-0.5) == pytest.approx(0.1)
     assert band.excess(-0.9) == pytest.approx(0.1) and not band.allows(None)
+    # a difference of sample times at the bound is at the bound (it failed by 6.9e-17)
+    d_ct = 1.36 - 1.28
+    assert d_ct > 0.08 and Tolerance(0.08, "r").allows(d_ct) and Tolerance(0.08, "r").allows(-d_ct)
+    assert not Tolerance(0.08, "r").allows(0.08 * (1 + 1e-6))
 
 
 @pytest.mark.parametrize(("text", "message"), [
@@ -347,3 +351,21 @@ def test_a_gate_of_one_extra_configuration_passes(capsys):
     assert main(["validate", "--check", "--quick", "--configuration", "pitch_damping"]) == 0
     out = capsys.readouterr().out
     assert "gate passed" in out and "case1_nominal/pitch_damping" in out  # measured, unchecked
+
+
+def test_quantities_missing_from_the_baseline_fail_the_drift_check():
+    """A --quick baseline used for a full gate: the quantities it lacks were not drift-checked,
+    so the gate cannot pass them (it passed, saying "0 of 94 moved")."""
+    from asv_jsbsim.studies.validation.gate import GateResult, _drift
+    from asv_jsbsim.studies.validation.tolerances import load_tolerances
+
+    tol = load_tolerances()
+    measured = {"case1_nominal": {"full": {"d_av": 0.01}}, "doublet": {"full": {"d_av": 0.02}}}
+    baseline = {"quantities": {"case1_nominal": {"full": {"d_av": 0.01}}}}
+    drift = _drift(measured, baseline, tol)
+    assert [(d.scenario, d.ok) for d in drift] == [("case1_nominal", True), ("doublet", False)]
+    assert drift[1].moved() == "not in the baseline"
+    r = GateResult(settings={}, tolerances_file="t.toml", measured=measured, comparisons={},
+                   checks=[], drift=drift)
+    assert not r.ok and "0 of 1 moved" in r.headline()
+    assert "1 not in the baseline (doublet" in r.headline()

@@ -100,6 +100,8 @@ def _target(path: Path | None, default: Path, overwrite: bool) -> Path:
 
 
 def cmd_init(args: argparse.Namespace) -> int:
+    if args.name.endswith(".toml") and len(args.name) > 5:  # `init mine.toml`: the name is mine
+        args.name = args.name[:-5]
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}", args.name) or ".." in args.name:
         raise UsageError(f"scenario name {args.name!r}: use letters, digits, '_', '-', '.' "
                          "(it is a label, not a path)")

@@ -72,9 +72,9 @@ def folder(text: str) -> Path:
 
 
 def add_out_flags(p: argparse.ArgumentParser, default: str | Path, *,
-                  resume: bool = False) -> None:
+                  resume: bool = False, overwrite_also: str = "") -> None:
     """``--out DIR`` (default: None, i.e. ``default`` as described) and ``--overwrite`` (and
-    ``--resume``)."""
+    ``--resume``); ``overwrite_also``: other files --overwrite replaces, for its help."""
     p.add_argument("--out", type=folder, default=None, metavar="DIR",
                    help=f"output folder (default: {default})")
     if resume:
@@ -86,7 +86,9 @@ def add_out_flags(p: argparse.ArgumentParser, default: str | Path, *,
                        help="replace earlier results in --out")
     else:
         p.add_argument("--overwrite", action="store_true",
-                       help="replace earlier results in --out (default: refuse)")
+                       help="replace earlier results in --out" + (
+                           f" and an existing {overwrite_also}" if overwrite_also else "")
+                       + " (default: refuse)")
 
 
 def add_timeseries_flag(p: argparse.ArgumentParser) -> None:

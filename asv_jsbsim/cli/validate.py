@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="JSBSim's integrators of the rotational rate and attitude, e.g. 1,4 "
                         "(1 Euler, 2 trapezoidal, 3 AB2, 4 AB3, 5 AB4; default JSBSim's 1,1)")
     add_loop_flag(p)
-    add_out_flags(p, DEFAULT_OUT)
+    add_out_flags(p, DEFAULT_OUT, overwrite_also="--junit, --summary or --write-baseline file")
     add_telemetry_flags(p)
     gate.add_gate_flags(p)
     p.set_defaults(func=cmd_validate)

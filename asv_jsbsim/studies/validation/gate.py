@@ -81,16 +81,20 @@ class Drift:
     measured: float | None
     allowed: float
     present: bool = True
+    #: the baseline has the quantity (False: a baseline of another gate, e.g. a --quick one)
+    in_baseline: bool = True
 
     @property
     def ok(self) -> bool:
-        if not self.present:
+        if not (self.present and self.in_baseline):
             return False
         if self.baseline is None or self.measured is None:
             return self.baseline is None and self.measured is None
         return abs(self.measured - self.baseline) <= self.allowed
 
     def moved(self) -> str:
+        if not self.in_baseline:
+            return "not in the baseline"
         if not self.present:
             return _MISSING
         if self.baseline is None or self.measured is None:
@@ -131,7 +135,14 @@ class GateResult:
         out = (f"gate {'passed' if self.ok else 'FAILED'}: {n - f} of {n} quantities inside "
                f"their tolerance")
         if self.drift:
-            out += f"; {len(self.drifted)} of {len(self.drift)} moved beyond the drift rule"
+            new = [d for d in self.drift if not d.in_baseline]
+            compared = len(self.drift) - len(new)
+            out += (f"; {len(self.drifted) - len(new)} of {compared} moved beyond the drift "
+                    "rule")
+            if new:
+                where = sorted({d.scenario for d in new})
+                out += (f"; {len(new)} not in the baseline ({', '.join(where)}: a baseline of "
+                        "another gate?)")
         return out + f" ({self.elapsed_s:.1f} s; tolerances {self.tolerances_file})"
 
     def failure_table(self, markdown: bool = False) -> str:
@@ -275,12 +286,14 @@ def _drift(measured: dict, baseline: dict, tol: Tolerances) -> list[Drift]:
     for scope, confs in measured.items():
         for conf, values in confs.items():
             base = baseline["quantities"].get(scope, {}).get(conf)
-            if not isinstance(base, dict):
-                continue
+            base = base if isinstance(base, dict) else {}
             for q, b in base.items():
                 rule = tol.drift_rule(q)
                 out.append(Drift(scope, conf, q, b, values.get(q), 0.0 if b is None else
                                  rule.allowed(b), present=q in values))
+            # measured here but not in the baseline: not drift-checked, so not passed
+            out += [Drift(scope, conf, q, None, v, 0.0, in_baseline=False)
+                    for q, v in values.items() if q not in base]
     return out
 
 

@@ -58,12 +58,16 @@ class Tolerance:
     min: float | None = None
 
     def excess(self, value: float | None) -> float | None:
-        """How far ``value`` lies outside (0 inside; None when there is no value)."""
+        """How far ``value`` lies outside (0 inside; None when there is no value). A value at
+        its bound within float rounding (1e-9 of the bound: a difference of sample times such
+        as 1.36 − 1.28 s) is at the bound, inside."""
         if value is None:
             return None
         if self.min is None:
-            return max(abs(value) - self.max, 0.0)
-        return max(self.min - value, value - self.max, 0.0)
+            ex = max(abs(value) - self.max, 0.0)
+        else:
+            ex = max(self.min - value, value - self.max, 0.0)
+        return 0.0 if ex <= 1e-9 * max(abs(self.max), abs(self.min or 0.0)) else ex
 
     def allows(self, value: float | None) -> bool:
         return value is not None and self.excess(value) == 0.0

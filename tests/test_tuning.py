@@ -161,3 +161,19 @@ def test_summary_of_a_point_that_never_settles_nor_tolerates_zero_delay():
         "ladrc_ppc": {"point": bad, "fails": ["does not settle to 1e-3°"]}}}}
     line = summary_text(result, recs).splitlines()[1]
     assert "not s," not in line and "within the horizon" in line and "zero delay" in line
+
+
+def test_a_diverged_grid_point_shows_no_numbers_it_does_not_have(tmp_path):
+    """ωc = 9999 leaves the envelope at once: its noise statistics are null (they were 0.0),
+    the table shows — (peak |u̇| showed nan) and its status, and it is never recommended."""
+    from asv_jsbsim.cli import main
+
+    out = tmp_path / "t"
+    assert main(["tune", "case1_nominal", "--controller", "ladrc", "--omega-c", "9999",
+                 "--omega-o", "40", "--out", str(out), "--no-figures"]) == 0
+    rows = json.loads((out / "tuning.json").read_text())["rows"]["reduced"]["ladrc"]
+    bad = [r for r in rows if r["omega_c"] == 9999]
+    assert bad and all(r["status"].startswith("diverged") and r["noise_u_std_deg"] is None
+                       and r["noise_theta_std_deg"] is None for r in bad)
+    line = next(ln for ln in (out / "tuning.md").read_text().splitlines() if "| 9999 |" in ln)
+    assert line.rstrip().endswith("| diverged |") and "nan" not in line

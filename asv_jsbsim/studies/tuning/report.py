@@ -59,7 +59,10 @@ def _failures(r: dict, acc_cap: float | None, sigma: float) -> list[str]:
         why.append("leaves the funnel")
     if (r.get("delay_margin_s") or 0.0) < MIN_DELAY_MARGIN_S:
         why.append(f"delay margin < {MIN_DELAY_MARGIN_S * 1e3:g} ms")
-    if r.get("noise_u_std_deg", math.inf) > MAX_NOISE_GAIN * sigma:
+    noise = r.get("noise_u_std_deg")
+    if noise is None:  # the run with sensor noise left the envelope
+        why.append("diverges with sensor noise")
+    elif noise > MAX_NOISE_GAIN * sigma:
         why.append(f"noise gain > {MAX_NOISE_GAIN:g}")
     if acc_cap is not None and r.get("acc_deg2_s", math.inf) > acc_cap:
         why.append(f"ACC > {MAX_ACC_RATIO:g}× LADRC's")
@@ -138,13 +141,19 @@ COLUMNS = (("map", "map", None), ("omega_c", "ωc", 4), ("omega_o", "ωo", 4),
            ("delay_margin_s", "delay margin [ms]", 3),
            ("delay_margin_linear_s", "linearised [ms]", 3),
            ("noise_u_std_deg", "u std, noise [deg]", 3),
-           ("noise_theta_std_deg", "ϑ std, noise [deg]", 3))
+           ("noise_theta_std_deg", "ϑ std, noise [deg]", 3), ("status", "status", None))
 
 
 def _cell(r: dict, key: str, digits) -> str:
     v = r.get(key)
+    if key == "status":  # "diverged at t=0.001 s: q = ...": the word (the JSON has it all)
+        noisy = r.get("noise_status", "ok")
+        word = str(v).split(" at ")[0].split(":")[0]
+        return word if noisy == "ok" or word != "ok" else f"ok; noise: {noisy.split(' at ')[0]}"
     if digits is None:
         return str(v)
+    if v is None or (isinstance(v, float) and v != v):  # not measured (a diverged run)
+        return "—"
     if key.startswith("delay_margin") and v is not None:
         ms = num(v * 1e3, digits)
         unbounded = (key == "delay_margin_s" and (r.get("delay_margin_bracket_s") or [0, 1])[1]

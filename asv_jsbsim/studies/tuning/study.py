@@ -12,6 +12,7 @@ pool. Every flight is built by :func:`asv_jsbsim.scenario.build.build_flight`.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import math
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -87,7 +88,7 @@ class TuningResult:
 def _row(point: dict, metrics: dict, probe_rate: float) -> dict:
     row = {k: point[k] for k in ("map", *_GAIN_KEYS)}
     row |= {k: metrics.get(k) for k in _METRIC_KEYS}
-    row["peak_rate_deg_s"] = probe_rate
+    row["peak_rate_deg_s"] = probe_rate if math.isfinite(probe_rate) else None
     return row
 
 
@@ -145,9 +146,10 @@ def _reduced(sc: Scenario, controller: str, points: list[dict], sigma: float) ->
             rho = ppf(margin_horizon(sc) - 2 * WINDOW_S, sc.controllers[controller].rho0,
                       p["rho_inf"], p["kappa"])
             row["rho_test_over_rho_inf"] = rho / p["rho_inf"]
-        m = noisy.result.metrics.run(i)
-        row |= {"noise_acc_deg2_s": m.acc_deg2_s, "noise_u_std_deg": float(u_std[i]),
-                "noise_theta_std_deg": float(th_std[i]),
+        m, ok = noisy.result.metrics.run(i), noisy.result.status[i].ok
+        row |= {"noise_acc_deg2_s": m.acc_deg2_s,  # the tail std of a diverged run: none
+                "noise_u_std_deg": float(u_std[i]) if ok else None,
+                "noise_theta_std_deg": float(th_std[i]) if ok else None,
                 "noise_status": str(noisy.result.status[i])}
         rows.append(row)
     return rows
@@ -184,8 +186,10 @@ def jsbsim_point(sc: Scenario, controller: str, point: dict, sigma: float, subst
     row["delay_margin_bracket_s"] = [mg["lo"], mg["hi"]]
     row["delay_margin_step_s"] = mg["step_s"]
     u_std, th_std = noisy.probe.tail_std()
+    ok = noisy.result.status[0].ok
     row |= {"noise_acc_deg2_s": noisy.result.metrics.to_dict()["acc_deg2_s"],
-            "noise_u_std_deg": float(u_std), "noise_theta_std_deg": float(th_std),
+            "noise_u_std_deg": float(u_std) if ok else None,
+            "noise_theta_std_deg": float(th_std) if ok else None,
             "noise_status": str(noisy.result.status[0])}
     return row
 

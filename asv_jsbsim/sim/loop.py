@@ -405,10 +405,13 @@ def _outside(envelope: Envelope, s: Sample):
     """Where the batch sample ``s`` is outside the envelope (NaN is outside), or None if every
     run is inside. Without Mach and altitude (the reduced model) the maxima are tested first
     (NaN propagates through them), so the usual sample costs a few reductions."""
-    limits = ((s.theta, envelope.max_abs_theta_deg), (s.q, envelope.max_abs_q_deg_s),
-              (s.alpha, envelope.max_abs_alpha_deg))
-    if s.mach is None and all(np.max(np.abs(x)) < limit for x, limit in limits):
+    e = envelope
+    if (s.mach is None and np.abs(s.theta).max() < e.max_abs_theta_deg
+            and np.abs(s.q).max() < e.max_abs_q_deg_s
+            and np.abs(s.alpha).max() < e.max_abs_alpha_deg):
         return None
+    limits = ((s.theta, e.max_abs_theta_deg), (s.q, e.max_abs_q_deg_s),
+              (s.alpha, e.max_abs_alpha_deg))
     ok = np.ones(np.shape(s.theta), dtype=bool)
     for x, limit in limits:
         ok &= np.abs(x) < limit

@@ -13,6 +13,7 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
+    "EXIT_TERMINATED",
     "EXIT_USAGE",
     "AsvError",
     "ConfigurationError",
@@ -38,6 +39,8 @@ EXIT_USAGE = 2
 #: An unexpected failure of the tool itself (a bug; reported without a traceback unless -v).
 EXIT_INTERNAL = 3
 EXIT_INTERRUPTED = 130
+#: SIGTERM (128 + 15), after the same clean-up as Ctrl-C.
+EXIT_TERMINATED = 143
 
 
 class AsvError(Exception):

@@ -94,7 +94,12 @@ def note_written(path: str | Path) -> None:
         rel = Path(path).resolve().relative_to(folder)
     except ValueError:
         return
-    names.add(rel.as_posix())
+    if rel.as_posix() not in names:
+        names.add(rel.as_posix())
+        # listed at once (rewritten whole at the end): a killed command's files are in the
+        # list too, so that --overwrite removes them
+        with open(folder / MANIFEST_FILE, "a", encoding="utf-8") as fh:
+            fh.write(f"{rel.as_posix()}\n")
 
 
 def _manifest(folder: Path) -> list[str]:

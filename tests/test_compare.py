@@ -188,3 +188,12 @@ def test_a_folder_or_a_binary_file_is_named_as_such(tmp_path, capsys):
         assert main(["compare", str(tmp_path / bad), str(tmp_path / bad)]) == 2
         err = capsys.readouterr().err
         assert says in err and "Errno" not in err and "codec" not in err
+
+
+def test_timings_per_plant_are_ignored_by_default(tmp_path, capsys):
+    """tune's timings are tables ({"jsbsim": s}): two identical studies differ only there."""
+    a = _write(tmp_path / "a.json", {"wall_s": {"jsbsim": 1.0}, "settings": {"cpu_s": {"r": 2.0}},
+                                     "x": 1.0})
+    b = _write(tmp_path / "b.json", {"wall_s": {"jsbsim": 3.0}, "settings": {"cpu_s": {"r": 5.0}},
+                                     "x": 1.0})
+    assert main(["compare", a, b]) == 0

@@ -598,3 +598,42 @@ def test_a_metrics_only_run_refuses_exports_and_names_its_channels(tmp_path):
     full = next(iter(run_scenario(sc, plant="reduced").results.values()))
     with pytest.raises(ConfigurationError, match=r"no channel 'bogus'.*theta"):
         full.channel("bogus")
+
+
+def test_sigterm_unwinds_like_ctrl_c_and_a_killed_commands_files_are_listed(tmp_path: Path):
+    """`kill`/`timeout` send SIGTERM: the command cleans up as for Ctrl-C (its temporary
+    aircraft copy is removed) and exits 143 with one line. A file written before a SIGKILL is
+    in the folder's list at once, so --overwrite removes it (it stayed beside new results)."""
+    import glob
+    import tempfile
+
+    sc = tmp_path / "long.toml"
+    sc.write_text('name = "long"\nduration_s = 120.0\n[plant]\nkind = "jsbsim"\nloop = "jsbsim"\n'
+                  '[command]\nkind = "sine"\n[controllers.ladrc_ppc]\nkind = "ladrc_ppc"\n')
+    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "asv-ladrc-*")))
+    p = subprocess.Popen(_cmd("-q", "run", str(sc), "--out", str(tmp_path / "o"), "--rerun",
+                              "off"), env=_env(), stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143 and "terminated (SIGTERM)" in err and "Traceback" not in err
+    assert set(glob.glob(os.path.join(tempfile.gettempdir(), "asv-ladrc-*"))) <= before
+
+    out = tmp_path / "k"
+    killed = subprocess.run([sys.executable, "-c", (
+        "import os, sys\n"
+        "from pathlib import Path\n"
+        "from asv_jsbsim.files import output_folder, write_text\n"
+        "out = Path(sys.argv[1])\n"
+        "with output_folder(out):\n"
+        "    write_text(out / 'timeseries_a.csv', 't_s\\n0\\n')\n"
+        "    write_text(out / 'metrics.json', '{}')\n"
+        "    os._exit(9)  # as a SIGKILL\n"), str(out)], capture_output=True, text=True,
+        timeout=60)
+    assert killed.returncode == 9, killed.stderr
+    from asv_jsbsim.files import output_folder, write_text
+
+    with output_folder(out, overwrite=True):
+        write_text(out / "metrics.json", "{}")
+    assert sorted(f.name for f in out.iterdir()) == [".asv-jsbsim-files", "metrics.json"]

@@ -12,12 +12,14 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
+import threading
 import traceback
 from pathlib import Path
 
 from .. import __version__
-from ..errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, AsvError
+from ..errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_USAGE, AsvError
 from . import (
     bench,
     catalogue,
@@ -78,14 +80,19 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as stop:  # argparse: --help (0) or a usage error (2)
         return int(stop.code or 0)
     _configure_logging(args.verbose, args.quiet)
+    previous = _on_sigterm()
     try:
         use_aircraft_root(args.aircraft_root)
         return int(args.func(args))
+    except Terminated:
+        print(f"\nasv-jsbsim {args.command}: terminated (SIGTERM); the files it had completed "
+              "are kept", file=sys.stderr)
+        return EXIT_TERMINATED
     except AsvError as err:
         print(f"asv-jsbsim {args.command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"\nasv-jsbsim {args.command}: interrupted; finished results were kept",
+        print(f"\nasv-jsbsim {args.command}: interrupted; the files it had completed are kept",
               file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # `asv-jsbsim ... | head`: the reader has what it wanted
@@ -104,3 +111,23 @@ def main(argv: list[str] | None = None) -> int:
               + ("" if args.verbose else " (run with -v for the traceback)")
               + "; please report it", file=sys.stderr)
         return EXIT_INTERNAL
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``timeout``, a CI job limit): unwinds as Ctrl-C does, so temporary
+    files and folders, recordings and child processes are cleaned up."""
+
+
+def _on_sigterm():
+    """Raise :class:`Terminated` on SIGTERM in the main thread; the previous handler (None
+    when not in the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def stop(signum, frame):
+        raise Terminated()
+
+    return signal.signal(signal.SIGTERM, stop)

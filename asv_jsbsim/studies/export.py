@@ -24,6 +24,7 @@ import re
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -287,6 +288,28 @@ def _executable(jsbsim: str | None) -> str:
     return os.path.abspath(found)
 
 
+def _die_with_parent():
+    """A ``preexec_fn`` that makes the child get SIGKILL when this process dies (Linux
+    ``prctl(PR_SET_PDEATHSIG)``; a killed command leaves no stock JSBSim writing into its
+    folder), or None elsewhere. libc is loaded here, before the fork: the child only calls it."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        import ctypes
+
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):  # pragma: no cover - no prctl
+        return None
+    parent = os.getpid()
+
+    def arm() -> None:
+        prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent died before that: go at once
+            os._exit(1)
+
+    return arm
+
+
 def _kill(proc: subprocess.Popen) -> None:
     """Kill ``proc`` and everything it started (its own session), and reap it."""
     try:
@@ -309,7 +332,7 @@ def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600
         proc = subprocess.Popen([*exp.command(exe), "--nohighlight"], cwd=exp.folder,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, errors="replace",
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=_die_with_parent())
     except OSError as err:
         raise UsageError(f"cannot run the stock JSBSim executable {exe}: "
                          f"{err.strerror or err}") from None
@@ -317,10 +340,12 @@ def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600
         _, stderr = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
         _kill(proc)
+        path.unlink(missing_ok=True)  # JSBSim writes it under its final name: a partial one
         raise JSBSimError(f"{exe} did not finish within the timeout of {timeout_s:g} s "
                           "(stopped)") from None
-    except BaseException:
+    except BaseException:  # Ctrl-C, SIGTERM: no truncated CSV under its final name
         _kill(proc)
+        path.unlink(missing_ok=True)
         raise
     if proc.returncode != 0:
         tail = " | ".join([ln.strip() for ln in stderr.splitlines() if ln.strip()][-3:])

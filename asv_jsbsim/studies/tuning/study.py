@@ -227,49 +227,61 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
     say = progress or (lambda msg: None)
     names = controller_names(sc, controllers)
     grids = {"reduced": grid or TuneGrid(), "jsbsim": jsbsim_grid or grid or JSBSIM_GRID}
-    rows: dict[str, dict[str, list[dict]]] = {}
-    wall: dict[str, float] = {}
     cpu = {"reduced": 0.0, "jsbsim": 0.0}
     # the workers are the parallelism: one BLAS thread each (a threaded eig of a 140×140 loop
     # matrix was 15× slower than a single thread on a busy 2-core machine)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    with process_pool(workers) if workers > 1 else _Inline() as pool:
-        if "reduced" in plants:
-            t0 = time.perf_counter()
-            say(f"reduced model: {', '.join(names)} ...")
-            # one task per controller (both maps in one batch: the per-sample cost of a batch
-            # is mostly a fixed overhead), the linearisation in chunks of 16 points
-            pts = {n: grids["reduced"].points(sc, n) for n in names}
-            sims = {n: [pool.submit(_timed, _reduced, sc, n, pts[n], noise_std_deg)]
-                    for n in names}
-            lins = {n: [pool.submit(_timed, _linear, sc, n, pts[n][i:i + 16])
-                        for i in range(0, len(pts[n]), 16)] for n in names}
-            rows["reduced"] = {}
-            for n in names:
-                sim = [f.result() for f in sims[n]]
-                lin = [f.result() for f in lins[n]]
-                cpu["reduced"] += sum(c for _, c in sim + lin)
-                rows["reduced"][n] = [a | b for a, b in zip(
-                    [r for rs, _ in sim for r in rs], [r for rs, _ in lin for r in rs],
-                    strict=True)]
-            wall["reduced"] = time.perf_counter() - t0
-        if "jsbsim" in plants:
-            t0 = time.perf_counter()
-            guess = {(n, tuple(r[k] for k in _GAIN_KEYS)): r["delay_margin_s"]
-                     for n, rs in rows.get("reduced", {}).items() for r in rs}
-            jobs = {n: [pool.submit(_timed, jsbsim_point, sc, n, p, noise_std_deg,
-                                    jsbsim_substeps,
-                                    guess.get((n, tuple(p[k] for k in _GAIN_KEYS))))
-                        for p in grids["jsbsim"].points(sc, n)] for n in names}
-            say(f"JSBSim: {sum(len(v) for v in jobs.values())} points ...")
-            done = {n: [f.result() for f in fs] for n, fs in jobs.items()}
-            rows["jsbsim"] = {n: [r for r, _ in v] for n, v in done.items()}
-            cpu["jsbsim"] = sum(c for v in done.values() for _, c in v)
-            wall["jsbsim"] = time.perf_counter() - t0
+    pool = process_pool(workers) if workers > 1 else _Inline()
+    try:
+        rows, wall, cpu = _fly_grids(pool, sc, plants, names, grids, noise_std_deg,
+                                     jsbsim_substeps, say, cpu)
+    except BaseException:  # Ctrl-C: drop the queued points instead of flying them all
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     settings = {"grid": {p: grids[p].__dict__ for p in plants}, "noise_std_deg": noise_std_deg,
                 "noise_seed": NOISE_SEED, "jsbsim_delay_step_s": sc.sample_period_s /
                 jsbsim_substeps, "paper_gains": paper.GAINS, "controllers": names,
                 "plants": list(plants), "workers": workers,
                 "cpu_s": {p: cpu[p] for p in plants}}
     return TuningResult(sc, rows, settings, wall)
+
+
+def _fly_grids(pool, sc, plants, names, grids, noise_std_deg, jsbsim_substeps, say, cpu):
+    """The grid points of each plant, flown on ``pool``: (rows, wall times, CPU times)."""
+    rows: dict[str, dict[str, list[dict]]] = {}
+    wall: dict[str, float] = {}
+    if "reduced" in plants:
+        t0 = time.perf_counter()
+        say(f"reduced model: {', '.join(names)} ...")
+        # one task per controller (both maps in one batch: the per-sample cost of a batch
+        # is mostly a fixed overhead), the linearisation in chunks of 16 points
+        pts = {n: grids["reduced"].points(sc, n) for n in names}
+        sims = {n: [pool.submit(_timed, _reduced, sc, n, pts[n], noise_std_deg)]
+                for n in names}
+        lins = {n: [pool.submit(_timed, _linear, sc, n, pts[n][i:i + 16])
+                    for i in range(0, len(pts[n]), 16)] for n in names}
+        rows["reduced"] = {}
+        for n in names:
+            sim = [f.result() for f in sims[n]]
+            lin = [f.result() for f in lins[n]]
+            cpu["reduced"] += sum(c for _, c in sim + lin)
+            rows["reduced"][n] = [a | b for a, b in zip(
+                [r for rs, _ in sim for r in rs], [r for rs, _ in lin for r in rs],
+                strict=True)]
+        wall["reduced"] = time.perf_counter() - t0
+    if "jsbsim" in plants:
+        t0 = time.perf_counter()
+        guess = {(n, tuple(r[k] for k in _GAIN_KEYS)): r["delay_margin_s"]
+                 for n, rs in rows.get("reduced", {}).items() for r in rs}
+        jobs = {n: [pool.submit(_timed, jsbsim_point, sc, n, p, noise_std_deg,
+                                jsbsim_substeps,
+                                guess.get((n, tuple(p[k] for k in _GAIN_KEYS))))
+                    for p in grids["jsbsim"].points(sc, n)] for n in names}
+        say(f"JSBSim: {sum(len(v) for v in jobs.values())} points ...")
+        done = {n: [f.result() for f in fs] for n, fs in jobs.items()}
+        rows["jsbsim"] = {n: [r for r, _ in v] for n, v in done.items()}
+        cpu["jsbsim"] = sum(c for v in done.values() for _, c in v)
+        wall["jsbsim"] = time.perf_counter() - t0
+    return rows, wall, cpu

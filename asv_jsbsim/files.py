@@ -133,6 +133,8 @@ def _write_manifest(folder: Path, names: set[str]) -> None:
     if names:
         with atomic_path(folder / MANIFEST_FILE) as tmp:
             tmp.write_text("".join(f"{n}\n" for n in sorted(names)), encoding="utf-8")
+    else:  # (the lines added while the command ran name files that are gone)
+        (folder / MANIFEST_FILE).unlink(missing_ok=True)
 
 
 def check_folder_path(p: Path) -> None:

@@ -25,7 +25,7 @@ import shutil
 import socket
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -39,8 +39,8 @@ except ImportError:  # pragma: no cover - Windows
 
 __all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIALS_FILE", "PARTIAL_SUFFIX", "RESULT_MARKERS",
            "OutputLock", "atomic_path", "check_folder_path", "check_no_link", "jsonable",
-           "note_partial", "note_written", "output_folder", "remove_partials", "write_json",
-           "write_text"]
+           "note_partial", "note_written", "output_folder", "remove_partials", "replace_folder",
+           "write_json", "write_text"]
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
@@ -314,6 +314,27 @@ def _journaled(folder: Path) -> list[Path]:
                 and f.name.startswith(".")):
             found.append(f)
     return found
+
+
+def replace_folder(src: Path, dest: Path, edit: Callable[[Path], None]) -> None:
+    """Copy the folder ``src`` beside ``dest``, ``edit(copy)``, then put the copy in place of
+    ``dest`` (an earlier folder or file there is replaced only now): ``dest`` appears only
+    complete, a killed command leaves a journaled ``.partial`` folder, never through a link."""
+    check_no_link(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
+    try:
+        note_partial(tmp)
+        shutil.copytree(src, tmp, dirs_exist_ok=True)
+        edit(tmp)
+        if dest.is_dir() and not dest.is_symlink():
+            shutil.rmtree(dest)
+        elif dest.exists() or dest.is_symlink():
+            dest.unlink()
+        os.replace(tmp, dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
 
 
 def remove_partials(folder: Path) -> list[Path]:

@@ -99,27 +99,31 @@ def add_timeseries_flag(p: argparse.ArgumentParser) -> None:
                         "(default parquet, unless the scenario's outputs.timeseries is false)")
 
 
+def _in(out: Path, f) -> str | None:
+    """``f`` relative to ``out``, or None for a file elsewhere."""
+    try:
+        return Path(f).resolve().relative_to(out.resolve()).as_posix()
+    except ValueError:
+        return None
+
+
 def written_summary(out: Path, files) -> str:
     """"wrote N files to OUT: a, b" (paths relative to OUT); a file written elsewhere (a
     ``--rerun save=PATH`` recording) is named with its own path."""
-    inside, outside = [], []
-    for f in files:
-        try:
-            inside.append(Path(f).resolve().relative_to(out.resolve()).as_posix())
-        except ValueError:
-            outside.append(str(f))
+    rel = [(f, _in(out, f)) for f in files]
+    inside = [r for _, r in rel if r is not None]
+    outside = [str(f) for f, r in rel if r is None]
     text = f"wrote {len(inside)} files to {out}: " + ", ".join(inside)
     return text + (f"; and {', '.join(outside)}" if outside else "")
 
 
 def recording_note(out: Path, rrd) -> str:
-    """", NAME.rrd" for a recording in ``out``, ", and PATH" for one elsewhere, "" for none."""
+    """", NAME.rrd" for a recording in ``out``, "; and the recording PATH" for one elsewhere,
+    "" for none."""
     if not rrd:
         return ""
-    try:
-        return ", " + Path(rrd).resolve().relative_to(out.resolve()).as_posix()
-    except ValueError:
-        return f"; and the recording {rrd}"
+    rel = _in(out, rrd)
+    return f", {rel}" if rel is not None else f"; and the recording {rrd}"
 
 
 def timeseries_format(args: argparse.Namespace, enabled: bool = True) -> str:

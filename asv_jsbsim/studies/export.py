@@ -25,7 +25,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
@@ -33,7 +32,7 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ..errors import ConfigurationError, JSBSimError, OutputExistsError, UsageError
-from ..files import PARTIAL_SUFFIX, check_no_link, note_partial, write_json, write_text
+from ..files import replace_folder, write_json, write_text
 from ..plants.jsbsim.fdm import flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
@@ -125,25 +124,11 @@ def _earlier_export(sc: Scenario, out: Path) -> list[str]:
 def _copy_aircraft(src: Path, dest: Path, edit) -> None:
     """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
     ``dest`` appears only complete."""
-    check_no_link(dest)
     real, source = dest.resolve(), src.resolve()
     if real == source or real.is_relative_to(source) or source.is_relative_to(real):
         raise UsageError(f"the export's copy {dest} would overwrite its source aircraft {src}; "
                          "choose another --out")
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
-    try:
-        note_partial(tmp)
-        shutil.copytree(src, tmp, dirs_exist_ok=True)
-        edit(tmp)
-        if dest.is_dir() and not dest.is_symlink():
-            shutil.rmtree(dest)
-        elif dest.exists() or dest.is_symlink():
-            dest.unlink()
-        os.replace(tmp, dest)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    replace_folder(src, dest, edit)
 
 
 def export_scenario(sc: Scenario, controller: str | None, out: Path, *,

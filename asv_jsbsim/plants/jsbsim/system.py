@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import atexit
 import hashlib
-import os
 import re
 import shutil
 import tempfile
@@ -20,7 +19,7 @@ from pathlib import Path
 from typing import ClassVar
 
 from ...errors import ConfigurationError, JSBSimError
-from ...files import PARTIAL_SUFFIX, note_partial, write_text
+from ...files import replace_folder, write_text
 from ..vehicle import aircraft_dir
 
 __all__ = [
@@ -168,28 +167,19 @@ def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterfa
     holds it, is refused; the copy is built beside the destination and replaces an earlier
     one only when complete."""
     src, dest = check_destination(src_root, aircraft, dest_root)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{aircraft}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
-    try:
-        note_partial(tmp)
-        shutil.copytree(src, tmp, dirs_exist_ok=True)
-        (tmp / "Systems").mkdir(exist_ok=True)
+
+    def edit(copy: Path) -> None:
+        (copy / "Systems").mkdir(exist_ok=True)
         names = []
         for name, text in (systems or {}).items():
-            write_text(tmp / "Systems" / f"{name}.xml", text)
+            write_text(copy / "Systems" / f"{name}.xml", text)
             names.append(name)
         for name in (CONTROLLER_SYSTEM, METRICS_SYSTEM) if metrics else (CONTROLLER_SYSTEM,):
-            write_text(tmp / "Systems" / f"{name}.xml", system_text(name, host))
+            write_text(copy / "Systems" / f"{name}.xml", system_text(name, host))
             names.append(name)
-        include_systems(tmp / f"{aircraft}.xml", names, before=None)
-        if dest.is_dir() and not dest.is_symlink():
-            shutil.rmtree(dest)
-        elif dest.exists() or dest.is_symlink():
-            dest.unlink()
-        os.replace(tmp, dest)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        include_systems(copy / f"{aircraft}.xml", names, before=None)
+
+    replace_folder(src, dest, edit)
     return dest
 
 

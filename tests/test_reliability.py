@@ -637,3 +637,33 @@ def test_sigterm_unwinds_like_ctrl_c_and_a_killed_commands_files_are_listed(tmp_
     with output_folder(out, overwrite=True):
         write_text(out / "metrics.json", "{}")
     assert sorted(f.name for f in out.iterdir()) == [".asv-jsbsim-files", "metrics.json"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_killed_export_run_leaves_no_csv_under_its_final_name(tmp_path: Path):
+    """The stock CLI writes the CSV under a journaled temporary name (--outputlogfile),
+    renamed when it has finished: a SIGKILLed ``export --run`` leaves no truncated CSV where a
+    reader would take it for a result, its stock child dies with it, and the next command in
+    the folder removes the temporary file."""
+    fake = tmp_path / "jsbsim"
+    fake.write_text('#!/bin/sh\nfor a; do case "$a" in --outputlogfile=*) f="${a#*=}";; '
+                    'esac; done\necho $$ > "$0.pid"\nprintf "Time,x\\n0,1\\n" > "$f"\n'
+                    "exec sleep 60\n")
+    fake.chmod(0o755)
+    out = tmp_path / "ex"
+    p = subprocess.Popen(_cmd("-q", "export", "case1_nominal", "--out", str(out), "--run",
+                              "--jsbsim", str(fake)), env=_env(),
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert _wait_for(lambda: list(out.glob(".case1_nominal.csv.*.partial")), 120)
+    finally:
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+    child = int((tmp_path / "jsbsim.pid").read_text())
+    assert _wait_for(lambda: not Path(f"/proc/{child}").exists()
+                     or "zombie" in Path(f"/proc/{child}/status").read_text().lower(), 15)
+    assert not (out / "case1_nominal.csv").exists()
+    r = subprocess.run(_cmd("-q", "export", "case1_nominal", "--out", str(out), "--overwrite"),
+                       env=_env(), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert not [f for f in out.rglob("*") if f.name.endswith(".partial")]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 import warnings
@@ -431,6 +432,84 @@ def test_headless_spawn_falls_back_to_save(tmp_path, monkeypatch, capsys):
     assert "/pitch/theta/ladrc" in entities(path)
 
 
+def _no_x_server(monkeypatch) -> None:
+    """A DISPLAY that names no X server (a viewer binds its port, then cannot open a window)."""
+    monkeypatch.setenv("DISPLAY", ":97531")
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+
+
+def test_spawn_whose_viewer_cannot_open_a_window_falls_back_to_save(tmp_path, monkeypatch,
+                                                                    capsys):
+    """DISPLAY set but no X server: the real viewer starts, binds its port and exits; the
+    recording goes to a file instead of being streamed to nobody, and the reason is said."""
+    _no_x_server(monkeypatch)
+    t0 = time.perf_counter()
+    tel = Telemetry(RerunMode("spawn", port=free_port()), recording_name="nox",
+                    default_path=tmp_path / "nox.rrd")
+    tel.log_result(run_pair(0.1)[0])
+    path = tel.close()
+    assert time.perf_counter() - t0 < 10.0  # not Rerun's 11 s bind wait + 5 s drop
+    assert path == tmp_path / "nox.rrd" and tel.mode.kind == "save"
+    err = capsys.readouterr().err
+    assert "cannot spawn a Rerun viewer (the Rerun viewer exited" in err and str(path) in err
+    assert "\x1b[" not in err  # the viewer's colour codes are not passed on
+    assert "/pitch/theta/ladrc" in entities(path)
+
+
+def test_spawn_without_a_viewer_binary_or_with_its_port_taken_falls_back(tmp_path, monkeypatch,
+                                                                          capsys):
+    import asv_jsbsim.output.telemetry.server as server
+
+    _no_x_server(monkeypatch)
+
+    def missing():
+        raise RuntimeError("the `rerun` viewer binary was not found (install rerun-sdk)")
+
+    monkeypatch.setattr(server, "rerun_binary", missing)
+    tel = Telemetry(RerunMode("spawn", port=free_port()), recording_name="nobin",
+                    default_path=tmp_path)
+    assert tel.close() == tmp_path / "nobin.rrd"
+    assert "viewer binary was not found" in capsys.readouterr().err
+    with _NotRerun() as other:
+        tel = Telemetry(RerunMode("spawn", port=other.port), recording_name="taken",
+                        default_path=tmp_path)
+        assert tel.close() == tmp_path / "taken.rrd"
+    assert f"port {other.port} is taken by a program that is not a Rerun viewer" in (
+        capsys.readouterr().err)
+
+
+def test_spawn_streams_to_the_viewer_it_started_and_reuses_it(tmp_path, monkeypatch):
+    """A stand-in viewer (the real ``rerun`` as a windowless gRPC server, started through the
+    same spawn path): the recording is streamed, not saved; a second spawn on the same port
+    reuses the viewer instead of starting another."""
+    import asv_jsbsim.output.telemetry.server as server
+
+    _no_x_server(monkeypatch)
+    real, port = tm.rerun_binary(), free_port()
+    fake = tmp_path / "viewer"
+    fake.write_text(f'#!/bin/sh\nexec "{real}" --serve-grpc --port {port}\n')
+    fake.chmod(0o755)
+    monkeypatch.setattr(server, "rerun_binary", lambda: str(fake))
+    started = len(server._CHILDREN)
+    tel = Telemetry(RerunMode("spawn", port=port), recording_name="live",
+                    default_path=tmp_path / "unused.rrd")
+    viewer = server._CHILDREN[-1]
+    try:
+        assert len(server._CHILDREN) == started + 1 and tel.mode.kind == "spawn"
+        tel.log_result(run_pair(0.1)[0])
+        assert tel.close() is None and not (tmp_path / "unused.rrd").exists()
+        assert viewer.poll() is None  # the viewer stays open for the user
+        got = tmp_path / "got"
+        got.mkdir()
+        assert _delivered(f"rerun+http://127.0.0.1:{port}/proxy", got)
+        again = Telemetry(RerunMode("spawn", port=port), recording_name="again")
+        assert len(server._CHILDREN) == started + 1 and again.mode.kind == "spawn"
+        again.close()
+    finally:
+        server.stop(viewer)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -548,7 +627,30 @@ def _listen_addresses(port: int) -> set[str]:
     return out
 
 
+def _delivered(url: str, folder: Path) -> bool:
+    """Whether a client downloading from the gRPC server at ``url`` gets the ladrc run."""
+    dl = subprocess.Popen([tm.rerun_binary(), "download", url, "-o", str(folder)],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            for f in folder.glob("*.rrd"):
+                try:
+                    with warnings.catch_warnings():  # no footer yet
+                        warnings.simplefilter("ignore")
+                        if "/pitch/theta/ladrc" in entities(f):
+                            return True
+                except Exception:  # file still being written
+                    pass
+        return False
+    finally:
+        dl.kill()
+        dl.wait(timeout=5)
+
+
 def test_serve_binds_to_localhost_and_delivers(tmp_path, capsys):
+    logs_before = set(Path(tempfile.gettempdir()).glob("rerun-*"))
     grpc, web = free_port(), free_port()
     if grpc == web:
         pytest.skip("could not get two free ports")
@@ -573,28 +675,12 @@ def test_serve_binds_to_localhost_and_delivers(tmp_path, capsys):
         assert f"kill {server.pid}" in capsys.readouterr().err
         assert server.poll() is None
         # a late client still gets the buffered recording
-        dl = subprocess.Popen([tm.rerun_binary(), "download", tel.grpc_url, "-o", str(tmp_path)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        try:
-            got, deadline = False, time.monotonic() + 10
-            while not got and time.monotonic() < deadline:
-                time.sleep(0.2)
-                for f in tmp_path.glob("*.rrd"):
-                    try:
-                        with warnings.catch_warnings():  # no footer yet
-                            warnings.simplefilter("ignore")
-                            got = got or "/pitch/theta/ladrc" in entities(f)
-                    except Exception:  # file still being written
-                        pass
-            assert got, "the served recording did not reach a late client"
-        finally:
-            dl.kill()
-            dl.wait(timeout=5)
+        assert _delivered(tel.grpc_url, tmp_path), "the served recording did not reach a client"
     finally:
         tel.server = server
         tel.stop_server()
     assert server.poll() is not None
-    assert not server.log_path.exists()  # the server's log goes with it
+    assert set(Path(tempfile.gettempdir()).glob("rerun-*")) == logs_before  # no log left
     for port in (grpc, web):  # released
         with socket.socket() as s:
             s.bind(("127.0.0.1", port))

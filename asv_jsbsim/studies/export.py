@@ -32,7 +32,15 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ..errors import ConfigurationError, JSBSimError, OutputExistsError, UsageError
-from ..files import replace_folder, write_json, write_text
+from ..files import (
+    PARTIAL_SUFFIX,
+    check_no_link,
+    note_partial,
+    note_written,
+    replace_folder,
+    write_json,
+    write_text,
+)
 from ..plants.jsbsim.fdm import flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
@@ -309,12 +317,18 @@ def _kill(proc: subprocess.Popen) -> None:
 
 def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600.0) -> Path:
     """Run the stock ``jsbsim`` executable (see :func:`_executable`) on the export, in its
-    folder, for at most ``timeout_s``; the CSV's path."""
+    folder, for at most ``timeout_s``; the CSV's path. JSBSim writes the CSV under a journaled
+    temporary name (its ``--outputlogfile``), renamed when it has finished: a killed command
+    leaves no truncated CSV under the final name."""
     exe = _executable(jsbsim)
     path = exp.folder / exp.csv_name
     path.unlink(missing_ok=True)  # never score the CSV of an earlier run
+    tmp = exp.folder / f".{exp.csv_name}.{os.getpid()}{PARTIAL_SUFFIX}"
+    check_no_link(tmp)
+    note_partial(tmp)
     try:
-        proc = subprocess.Popen([*exp.command(exe), "--nohighlight"], cwd=exp.folder,
+        proc = subprocess.Popen([*exp.command(exe), "--nohighlight",
+                                 f"--outputlogfile={tmp.name}"], cwd=exp.folder,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, errors="replace",
                                 start_new_session=True, preexec_fn=_die_with_parent())
@@ -325,18 +339,21 @@ def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600
         _, stderr = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
         _kill(proc)
-        path.unlink(missing_ok=True)  # JSBSim writes it under its final name: a partial one
+        tmp.unlink(missing_ok=True)
         raise JSBSimError(f"{exe} did not finish within the timeout of {timeout_s:g} s "
                           "(stopped)") from None
-    except BaseException:  # Ctrl-C, SIGTERM: no truncated CSV under its final name
+    except BaseException:  # Ctrl-C, SIGTERM: the stock CLI goes, and its partial CSV
         _kill(proc)
-        path.unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
         tail = " | ".join([ln.strip() for ln in stderr.splitlines() if ln.strip()][-3:])
         raise JSBSimError(f"jsbsim exited with {proc.returncode}: {tail[-500:]}")
-    if not path.is_file():
+    if not tmp.is_file():
         raise JSBSimError(f"jsbsim wrote no {exp.csv_name} in {exp.folder}")
+    os.replace(tmp, path)
+    note_written(path)
     return path
 
 

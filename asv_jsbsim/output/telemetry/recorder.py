@@ -7,8 +7,8 @@ its own label, so the runs overlay in the same plots::
         for ctrl in (ladrc, ppc):
             simulate(plant, ctrl, cmd, 10.0, observers=[tel.observer(ctrl.name)])
 
-Sinks (:func:`~.modes.parse_rerun_mode`): ``spawn`` a native viewer (falls back to saving on a
-headless machine), ``connect[=ADDR]`` to a running viewer, ``serve[=HOST:PORT[:WEB_PORT]]`` a
+Sinks (:func:`~.modes.parse_rerun_mode`): ``spawn`` a native viewer (falls back to saving when none
+starts), ``connect[=ADDR]`` to a running viewer, ``serve[=HOST:PORT[:WEB_PORT]]`` a
 gRPC server with a web viewer (the stock ``rerun`` CLI, bound to 127.0.0.1 by default),
 ``save[=PATH.rrd]``, ``off``. Samples are decimated to ``rate_hz`` (min/max buckets) and sent
 as chunks on the ``sim_time`` timeline (integer nanoseconds); the layout (``layout``: run,
@@ -20,7 +20,6 @@ from __future__ import annotations
 import atexit
 import os
 import re
-import signal
 import subprocess
 import tempfile
 import urllib.parse
@@ -40,7 +39,7 @@ from .blueprints import blueprint
 from .layout import CONTROLLER_COLOURS, LAYOUTS, PALETTE, RGB, colour_key, entity_label, shade, slug
 from .modes import DEFAULT_GRPC_PORT, RerunMode, parse_rerun_mode
 from .runlog import RunLog
-from .server import VIEWER_MEMORY_LIMIT, headless, listening, say, speaks_grpc, start_server
+from .server import headless, listening, say, speaks_grpc, start_server, start_viewer, stop
 
 __all__ = ["APP_ID", "DEFAULT_RATE_HZ", "Telemetry"]
 
@@ -151,7 +150,12 @@ class Telemetry:
                 self._save(None, "no display (DISPLAY and WAYLAND_DISPLAY are unset), "
                                  "cannot spawn a Rerun viewer")
                 return
-            rec.spawn(memory_limit=VIEWER_MEMORY_LIMIT, default_blueprint=bp)
+            try:
+                url = start_viewer(m.port)
+            except TelemetryError as exc:
+                self._save(None, f"cannot spawn a Rerun viewer ({exc})")
+                return
+            rec.connect_grpc(url, default_blueprint=bp)
         elif m.kind == "connect":
             u = urllib.parse.urlsplit(m.url)
             port = u.port or (443 if u.scheme == "rerun+https" else DEFAULT_GRPC_PORT)
@@ -373,20 +377,8 @@ class Telemetry:
     def stop_server(self) -> None:
         """Stop the web viewer / gRPC server this object started (serve mode)."""
         proc, self.server = self.server, None
-        if proc is None:
-            return
-        if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, signal.SIGTERM)  # own session: the pgid is the pid
-                proc.wait(timeout=5)
-            except (ProcessLookupError, PermissionError):
-                pass
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=5)
-        log_path = getattr(proc, "log_path", None)  # the server's log, kept while it serves
-        if log_path is not None:
-            log_path.unlink(missing_ok=True)
+        if proc is not None:
+            stop(proc)
 
     def __enter__(self) -> Telemetry:
         return self

@@ -24,6 +24,7 @@ __all__ = [
     "PropertyNotFoundError",
     "ScenarioError",
     "StudyError",
+    "Terminated",
     "ToleranceError",
     "TrimError",
     "UnknownPerturbationError",
@@ -41,6 +42,12 @@ EXIT_INTERNAL = 3
 EXIT_INTERRUPTED = 130
 #: SIGTERM (128 + 15), after the same clean-up as Ctrl-C.
 EXIT_TERMINATED = 143
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``timeout``, a CI job limit), raised by the CLI's handler: unwinds as
+    Ctrl-C does, so temporary files and folders, recordings and child processes are cleaned
+    up; the command exits with :data:`EXIT_TERMINATED`."""
 
 
 class AsvError(Exception):

@@ -667,3 +667,37 @@ def test_a_killed_export_run_leaves_no_csv_under_its_final_name(tmp_path: Path):
                        env=_env(), capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert not [f for f in out.rglob("*") if f.name.endswith(".partial")]
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_pool_study_stopped_as_timeout_stops_it_exits_cleanly(tmp_path: Path, sig):
+    """`timeout` signals the command and then its whole process group (workers, forkserver):
+    a 2-worker JSBSim study exits 143 (SIGTERM) or 130 (Ctrl-C) with the --resume hint, no
+    traceback from the pool's threads, no hang, and the kept rows resume."""
+    out = tmp_path / "o"
+    args = ("-q", "montecarlo", "case3_montecarlo", "--plant", "jsbsim", "--runs", "60",
+            "--workers", "2", "--out", str(out), "--rerun", "off")
+    p = subprocess.Popen(_cmd(*args), env=_env(), stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        results = out / "results.jsonl"
+        assert _wait_for(lambda: results.exists() and results.read_text().count("\n") >= 4, 120)
+        os.kill(p.pid, sig)
+        os.killpg(p.pid, sig)  # the group: the study's own processes too, as timeout does
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    want, how = (143, "terminated (SIGTERM)") if sig == signal.SIGTERM else (130, "interrupted")
+    assert p.returncode == want, err
+    assert f"montecarlo: {how}:" in err and "--resume" in err
+    assert "Traceback" not in err and "Exception in thread" not in err, err
+    r = subprocess.run(_cmd(*args, "--resume"), env=_env(), capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode in (0, 1), r.stderr
+    rows = [json.loads(line) for line in results.read_text().splitlines()[1:]]
+    keys = {(r["run"], r["controller"]) for r in rows}
+    runs, ctrls = {r["run"] for r in rows}, {r["controller"] for r in rows}
+    assert len(keys) == len(rows) == 60 * len(ctrls) and runs == set(range(60))  # all, once

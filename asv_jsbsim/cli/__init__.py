@@ -15,11 +15,19 @@ import os
 import signal
 import sys
 import threading
+import time
 import traceback
 from pathlib import Path
 
 from .. import __version__
-from ..errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_USAGE, AsvError
+from ..errors import (
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
+    EXIT_USAGE,
+    AsvError,
+    Terminated,
+)
 from . import (
     bench,
     catalogue,
@@ -80,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as stop:  # argparse: --help (0) or a usage error (2)
         return int(stop.code or 0)
     _configure_logging(args.verbose, args.quiet)
-    previous = _on_sigterm()
+    previous = _on_signals()
     try:
         use_aircraft_root(args.aircraft_root)
         return int(args.func(args))
@@ -112,22 +120,35 @@ def main(argv: list[str] | None = None) -> int:
               + "; please report it", file=sys.stderr)
         return EXIT_INTERNAL
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (``kill``, ``timeout``, a CI job limit): unwinds as Ctrl-C does, so temporary
-    files and folders, recordings and child processes are cleaned up."""
+#: A signal repeated within this time is the same stop delivered twice (``timeout`` signals
+#: the command and then its whole process group, the command included).
+_REPEAT_S = 0.5
 
 
-def _on_sigterm():
-    """Raise :class:`Terminated` on SIGTERM in the main thread; the previous handler (None
-    when not in the main thread)."""
+def _on_signals() -> dict:
+    """In the main thread: SIGTERM raises :class:`Terminated` (once: a repeated SIGTERM only
+    asks again for what is under way), SIGINT raises KeyboardInterrupt (a repeat within
+    ``_REPEAT_S`` is dropped, a later one interrupts the clean-up as usual). An exception
+    raised a second time in the middle of the clean-up would skip it, or leave a process pool
+    waiting on its workers at exit. Returns the previous handlers."""
     if threading.current_thread() is not threading.main_thread():
-        return None
+        return {}
+    state = {"terminated": False, "interrupted": -1e9}
 
     def stop(signum, frame):
-        raise Terminated()
+        if not state["terminated"]:
+            state["terminated"] = True
+            raise Terminated()
 
-    return signal.signal(signal.SIGTERM, stop)
+    def interrupt(signum, frame):
+        t = time.monotonic()
+        repeat, state["interrupted"] = t - state["interrupted"] < _REPEAT_S, t
+        if not repeat:
+            raise KeyboardInterrupt
+
+    return {signal.SIGTERM: signal.signal(signal.SIGTERM, stop),
+            signal.SIGINT: signal.signal(signal.SIGINT, interrupt)}

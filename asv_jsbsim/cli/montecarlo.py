@@ -12,7 +12,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..errors import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_OK, UsageError
+from ..errors import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_OK, EXIT_TERMINATED, UsageError
 from ..files import output_folder
 from ..output.timeseries import TIMESERIES_FORMATS, write_timeseries
 from ..scenario.build import PLANTS
@@ -183,10 +183,11 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
                                   resume=args.resume, chunk=args.chunk,
                                   progress=progress_printer())
             except StudyInterrupted as stop:
-                log.warning(f"\nasv-jsbsim montecarlo: interrupted: {stop.finished} of "
+                how = "terminated (SIGTERM)" if stop.terminated else "interrupted"
+                log.warning(f"\nasv-jsbsim montecarlo: {how}: {stop.finished} of "
                             f"{stop.total} rows of this session finished and kept in "
                             f"{stop.path}; run the same command with --resume to finish")
-                return EXIT_INTERRUPTED
+                return EXIT_TERMINATED if stop.terminated else EXIT_INTERRUPTED
             s = study.summary
             written = write_report(out, s, study.rows, scenario=sc, controllers=names,
                                    figures=sc.outputs.figures)

@@ -27,7 +27,7 @@ from ...sim.loop import RunResult
 from .sampling import RunSpec
 
 __all__ = ["Row", "WorkUnit", "execute_unit", "init_worker", "make_row", "process_pool",
-           "quiet_jsbsim", "simulate_runs"]
+           "quiet_jsbsim", "shutdown_pool", "simulate_runs"]
 
 Row = dict[str, Any]
 
@@ -109,10 +109,12 @@ def quiet_jsbsim() -> None:
 
 
 def init_worker(parent_pid: int | None = None) -> None:
-    """Process-pool initializer: Ctrl-C is handled by the parent only; JSBSim is silent; the
-    worker ends itself within a second of its parent's death (a killed study leaves no
-    workers behind)."""
+    """Process-pool initializer: Ctrl-C and SIGTERM (sent to the whole process group by a
+    terminal or ``timeout``) are handled by the parent only, which cancels the queued runs and
+    lets the running ones finish; JSBSim is silent; the worker ends itself within a second of
+    its parent's death (a killed study leaves no workers behind)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     quiet_jsbsim()
     if parent_pid is not None:
         threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
@@ -136,10 +138,44 @@ def execute_unit(unit: WorkUnit) -> list[Row]:
     return _rows(unit, unit.specs)
 
 
+def shutdown_pool(pool: cf.Executor, stopping: bool = False) -> None:
+    """Cancel the queued work and wait for the running work (one run or chunk per worker; the
+    workers ignore the signals), with SIGINT and SIGTERM held meanwhile in the main thread: an
+    exception raised inside the executor's shutdown leaves its threads waiting at exit on
+    workers that never get their stop. A signal held is delivered afterwards, unless
+    ``stopping`` (the study is already unwinding from one)."""
+    if threading.current_thread() is not threading.main_thread():
+        pool.shutdown(wait=True, cancel_futures=True)
+        return
+    held: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, frame: held.append(signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        pool.shutdown(wait=True, cancel_futures=True)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if held and not stopping:
+        signal.raise_signal(held[0])
+
+
 def process_pool(workers: int) -> cf.ProcessPoolExecutor:
-    """A local pool (forkserver: no fork of a threaded parent) with the quiet initializer."""
+    """A local pool (forkserver: no fork of a threaded parent) with the quiet initializer.
+
+    The forkserver is started with SIGTERM ignored (it inherits that, and so do the workers it
+    forks): ``timeout`` or a job limit signals the whole process group, and a forkserver that
+    died of it would break the pool under the parent while it waits for the running runs (the
+    workers' status pipes go through it). It ends with the parent, as the workers do."""
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["asv_jsbsim.studies.montecarlo.execute"])
+    if threading.current_thread() is threading.main_thread():
+        from multiprocessing import forkserver
+
+        previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.signal(signal.SIGTERM, previous)
     return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker,
                                   initargs=(os.getpid(),))
 

@@ -18,10 +18,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ...errors import StudyError
+from ...errors import StudyError, Terminated
 from ...scenario.build import PLANTS
 from ...scenario.schema import MAX_RUNS, Scenario
-from .execute import Row, WorkUnit, execute_unit, process_pool
+from .execute import Row, WorkUnit, execute_unit, process_pool, shutdown_pool
 from .results import (
     RESULTS_FILE,
     ResultsLog,
@@ -41,10 +41,12 @@ Progress = Callable[[str, int, int], None]
 
 
 class StudyInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a study: ``finished`` of ``total`` (run, controller) rows are on disk."""
+    """Ctrl-C (or SIGTERM: ``terminated``) during a study: ``finished`` of ``total``
+    (run, controller) rows are on disk."""
 
-    def __init__(self, finished: int, total: int, path: Path) -> None:
+    def __init__(self, finished: int, total: int, path: Path, terminated: bool = False) -> None:
         self.finished, self.total, self.path = finished, total, path
+        self.terminated = terminated
         super().__init__(f"{finished} of {total} rows finished and kept in {path}")
 
 
@@ -155,20 +157,20 @@ def run_study(
     own = None
     if executor is None and workers > 1 and len(units) > 1:
         executor = own = process_pool(min(workers, len(units)))
-    interrupted = False
+    stopping = False
     try:
         if executor is None:
             for u in units:
                 report(execute_unit(u))
         else:
             _run_executor(executor, units, report)
-    except KeyboardInterrupt:
-        interrupted = True
-        raise StudyInterrupted(len(new), total, path) from None
+    except KeyboardInterrupt as stop:
+        stopping = True
+        raise StudyInterrupted(len(new), total, path, isinstance(stop, Terminated)) from None
     finally:
         log.close()
-        if own is not None:  # after Ctrl-C, running tasks finish in the background
-            own.shutdown(wait=not interrupted, cancel_futures=True)
+        if own is not None:  # after Ctrl-C: the queued runs are cancelled, the running ones
+            shutdown_pool(own, stopping)  # are waited for
     rows = old + new
     summary = summarize(rows, runs=runs, seed=seed, plant=plant, controllers=names)
     return StudyResult(rows, summary, len(new), time.perf_counter() - t0, path, header)

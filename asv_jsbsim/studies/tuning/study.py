@@ -25,7 +25,7 @@ from ...control.funnel import ppf
 from ...output.figures import plot_tuning_maps
 from ...scenario.build import PlantOptions, build_plant, controller_names
 from ...scenario.schema import Scenario
-from ..montecarlo.execute import process_pool
+from ..montecarlo.execute import process_pool, shutdown_pool
 from ..variants import with_leso_order, with_sensor_noise
 from .linear import LoopModel, linear_delay_margin
 from .margin import WINDOW_S, fly_probed, jsbsim_margin, margin_horizon, section_search
@@ -237,9 +237,9 @@ def tune(sc: Scenario, plants: Sequence[str] = ("reduced",),
         rows, wall, cpu = _fly_grids(pool, sc, plants, names, grids, noise_std_deg,
                                      jsbsim_substeps, say, cpu)
     except BaseException:  # Ctrl-C: drop the queued points instead of flying them all
-        pool.shutdown(wait=True, cancel_futures=True)
+        shutdown_pool(pool, stopping=True)
         raise
-    pool.shutdown(wait=True)
+    shutdown_pool(pool)
     settings = {"grid": {p: grids[p].__dict__ for p in plants}, "noise_std_deg": noise_std_deg,
                 "noise_seed": NOISE_SEED, "jsbsim_delay_step_s": sc.sample_period_s /
                 jsbsim_substeps, "paper_gains": paper.GAINS, "controllers": names,

@@ -18,8 +18,8 @@ def test_the_readme_has_python_examples():
 @pytest.mark.jsbsim
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
 def test_readme_example_runs(code, tmp_path, monkeypatch, capsys):
-    (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")  # the examples' relative paths
-    monkeypatch.chdir(tmp_path)  # files they write (ppc.csv) land here, not in the repo
+    monkeypatch.chdir(tmp_path)  # any folder, as from an installed wheel; files they write
+    # (ppc.csv) land here, not in the repo
     exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
     assert capsys.readouterr().out.strip()  # each example prints its results
 

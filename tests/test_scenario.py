@@ -216,3 +216,21 @@ def test_an_endless_input_is_cut_at_the_size_limit():
     /dev/zero until the memory ran out."""
     with pytest.raises(ScenarioError, match="larger than 1000000 bytes"):
         load_scenario("/dev/zero")
+
+
+def test_load_scenario_takes_a_shipped_name(tmp_path, monkeypatch):
+    """The Python API as the README shows it works from any folder (an installed wheel has
+    no scenarios/ folder beside the user): a shipped name, with or without .toml, loads the
+    shipped file; a file of that name in the current folder wins; a path never falls back."""
+    from asv_jsbsim.scenario.load import find_scenario, load_scenario, shipped_scenarios
+
+    monkeypatch.chdir(tmp_path)
+    shipped = {p.stem: p for p in shipped_scenarios()}
+    assert load_scenario("case1_nominal").name == "case1_nominal"
+    assert find_scenario("case1_nominal.toml") == shipped["case1_nominal"]
+    (tmp_path / "case1_nominal.toml").write_text('name = "mine"\n')
+    assert load_scenario("case1_nominal.toml").name == "mine"
+    assert find_scenario("case1_nominal") == shipped["case1_nominal"]  # the bare name
+    assert find_scenario("sub/case1_nominal.toml") == Path("sub/case1_nominal.toml")
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario("no_such_scenario")

@@ -105,14 +105,64 @@ def test_a_failed_stock_command_removes_its_copy(tmp_path, capsys, rerun):
 
 def test_a_stock_flight_that_starts_outside_the_envelope_is_refused_before_flying(tmp_path,
                                                                                   capsys):
-    """The F-16 trims at Mach 0.45, below the envelope's Mach 0.5: every run would stop at its
-    first sample, so the command says so (exit 2) instead of flying and reporting divergence."""
+    """A scenario whose own Mach range excludes the trim (the F-16 at Mach 0.45, the range
+    [0.5, 10]): every run would stop at its first sample, so the command says so (exit 2)
+    instead of flying and reporting divergence. Without a range of its own the scenario's is
+    taken around the trim Mach (the ASV's default would refuse any subsonic aircraft)."""
+    from asv_jsbsim.studies.third_party import STOCK_MACH_FACTORS, stock_envelope
+
+    f = tmp_path / "narrow.toml"
+    f.write_text('name = "narrow"\nduration_s = 1.0\n[envelope]\nmach_range = [0.5, 10.0]\n')
     out = tmp_path / "st"
     rc = main(["stock", "f16", "--mach", "0.45", "--altitude-ft", "10000", "--rerun", "off",
-               "--out", str(out)])
+               "--scenario", str(f), "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and "starts outside the flight envelope (Mach = 0.45 outside (0.5, 10))" in err
     assert not out.exists()
+    sc = load_scenario(find_scenario("case1_nominal"))
+    assert stock_envelope(sc, 0.45).envelope.mach_range == pytest.approx(
+        tuple(0.45 * k for k in STOCK_MACH_FACTORS))
+    assert stock_envelope(load_scenario(f), 0.45).envelope.mach_range == (0.5, 10.0)
+
+
+def test_the_c172_of_the_docs_flies_with_its_own_units_and_writes_only_its_files(tmp_path,
+                                                                                capsys):
+    """The docs' general-aviation example: the c172x (its elevator behind a 60/s lag and a
+    0.05 rad hysteresis, the LESO fed its pitch input before them) trims at Mach 0.15. The
+    0.01 and 0.05 identification steps stay inside the hysteresis (the surface does not
+    move), so b0 comes from the third, 0.25 over 0.5 s. Its own CSV log (an <output> of the
+    aircraft) is not written; ACC is in the stick's unit, with no radian form."""
+    import json
+
+    out = tmp_path / "c172"
+    rc = main(["stock", "c172x", "--mach", "0.15", "--altitude-ft", "5000", "--scenario",
+               "doublet", "--out", str(out), "--rerun", "off"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["plant"]["b0_identification"] == {"step": 0.25, "window_s": 0.5}
+    assert m["plant"]["b_deg_s2_per_unit"] < 0
+    assert "acc_rad2_s" not in m["ladrc"] and m["ladrc"]["acc_deg2_s"] > 0
+    assert "ACC Q [unit²·s]" in text and "rad²" not in text and "n/a" not in text
+    assert sorted(p.name for p in out.rglob("*.csv")) == ["timeseries_ladrc.csv",
+                                                           "timeseries_ladrc_ppc.csv"]
+
+
+@pytest.mark.parametrize(("flags", "says"), [
+    (["--applied", "fcs/elevator-pos-norm"], "fcs/elevator-pos-norm did not follow a step"),
+    (["--applied", "fcs/no-such"], "c172x has no property fcs/no-such"),
+    (["--applied", "fcs/a b"], "not a JSBSim property name"),
+    (["--travel", "1", "-1"], "expected finite LO < HI"),
+])
+def test_stock_wiring_flags_are_checked(tmp_path, capsys, flags, says):
+    """A pitch input that never moves (the c172x has no elevator-pos-norm of its own), a
+    property that does not exist, a malformed name, an empty travel: exit 2, one line."""
+    out = tmp_path / "w"
+    assert main(["stock", "c172x", "--mach", "0.15", "--altitude-ft", "5000", "--rerun", "off",
+                 "--out", str(out), *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err.splitlines()[-1] and "Traceback" not in err  # after the progress line
+    assert not (out / "jsbsim").exists()
 
 
 def test_installing_onto_the_source_is_refused_and_the_source_stays(tmp_path, capsys):

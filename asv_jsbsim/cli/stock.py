@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 from pathlib import Path
 
 from ..errors import EXIT_DIVERGED, EXIT_OK, ScenarioError, UsageError
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
+from ..plants.jsbsim.stock import HOSTS, HostAircraft
+from ..plants.jsbsim.system import PROPERTY_NAME
 from ..scenario.load import parse_scenario
 from ..scenario.schema import Scenario
 from ..studies.third_party import STOCK_CASES, fly_stock
@@ -60,6 +63,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="where the loop runs (default jsbsim)")
     p.add_argument("--source", type=Path, default=None, metavar="ROOT",
                    help="JSBSim root holding the aircraft (default: the jsbsim wheel's)")
+    w = p.add_argument_group("wiring into the host (default: the tested aircraft's, else "
+                             "fcs/elevator-cmd-norm, fcs/elevator-pos-norm, -1 .. 1)")
+    w.add_argument("--command", dest="host_command", metavar="PROP", default=None,
+                   help="the host property u is written to (added to its pitch path: the stick)")
+    w.add_argument("--applied", metavar="PROP", default=None,
+                   help="the host property the LESO is fed: the pitch input as it acted, in "
+                        "the units of --command")
+    w.add_argument("--travel", type=float, nargs=2, metavar=("LO", "HI"), default=None,
+                   help="the travel of --applied (the funnel yields when it saturates)")
     add_out_flags(p, "out/stock-<aircraft>")
     add_telemetry_flags(p)
     p.set_defaults(func=cmd_stock)
@@ -80,6 +92,7 @@ def cmd_stock(args: argparse.Namespace) -> int:
                          f"{ALTITUDE_FT_RANGE[1]:g} ft")
     if args.rate is not None:
         sc = _at_rate(sc, args.rate)
+    host = _host(args)
     out_dir = args.out if args.out is not None else Path("out") / f"stock-{args.aircraft}"
     label = f"{sc.name} on {args.aircraft}"
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim stock") as out:
@@ -89,7 +102,7 @@ def cmd_stock(args: argparse.Namespace) -> int:
             log.info(f"installing the controller into a copy of {args.aircraft} ...")
             res = fly_stock(sc, args.aircraft, out / "jsbsim", mach=mach, altitude_ft=alt,
                             controllers=names, loop=args.loop, observers=observers,
-                            source=args.source)
+                            source=args.source, host=host)
         except BaseException:
             close_after_failure(tel)
             raise
@@ -114,6 +127,26 @@ def cmd_stock(args: argparse.Namespace) -> int:
     print("\n" + written_summary(out, [out / f for f in written])
           + " (and the installed copy in jsbsim/)")
     return EXIT_OK if all(r.ok for r in res.results.values()) else EXIT_DIVERGED
+
+
+def _host(args: argparse.Namespace) -> HostAircraft | None:
+    """The tested aircraft's wiring (or the default) with --command / --applied / --travel."""
+    if args.host_command is None and args.applied is None and args.travel is None:
+        return None
+    base = HOSTS.get(args.aircraft, HostAircraft())
+    for flag, prop in (("--command", args.host_command), ("--applied", args.applied)):
+        if prop is not None and not PROPERTY_NAME.match(prop):
+            raise UsageError(f"{flag} {prop!r}: not a JSBSim property name")
+    if args.travel is not None:
+        lo, hi = args.travel
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise UsageError(f"--travel {lo:g} {hi:g}: expected finite LO < HI")
+    i = base.interface
+    interface = replace(i, command=args.host_command or i.command,
+                        applied=args.applied or i.applied)
+    return replace(base, interface=interface,
+                   travel=tuple(args.travel) if args.travel else base.travel,
+                   note="wired from the command line")
 
 
 def _at_rate(sc: Scenario, rate: float) -> Scenario:

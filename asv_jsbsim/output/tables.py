@@ -72,17 +72,25 @@ def grid(header: Sequence[str], rows: Sequence[Sequence[str]], markdown: bool = 
     return "\n".join([line(header), line(["-" * w for w in widths])] + [line(r) for r in rows])
 
 
-def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool = False) -> str:
-    """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ)."""
+def metrics_table(metrics: dict[str, dict], *, title: str = "", markdown: bool = False,
+                  u_unit: str = "deg") -> str:
+    """One row per metric, one column per controller (CT, AV, SD, ACC, funnel max|e|/ρ).
+    ``u_unit``: the unit of the command (a stock aircraft's: ACC in unit² · s, no radian row).
+    A settling tolerance that no run followed (the metrics inside JSBSim have no 1e-4°) has
+    no row."""
     names = list(metrics)
     # None: CT not converged; AV, SD (and max |e1|/ρ) of a run with no sample in the envelope
     rows = [[LABELS[k]] + [(fmt if k == "ct_s" else num)(metrics[n].get(k)) for n in names]
             for k in KEYS]
+    if u_unit != "deg":
+        rows[-1][0] = "ACC Q [unit²·s]"
     settle = [[LABELS[k]] + [_settled(metrics[n], k, "not settled") for n in names]
               for k, _ in reversed(SETTLE_KEYS) if any(k in metrics[n] for n in names)]
+    settle = [r for r in settle if any(c != "n/a" for c in r[1:])]
     rows[1:1] = [[LABELS["ct_1e-3_s"]] + [fmt(metrics[n].get("ct_1e-3_s")) for n in names],
                  *settle]
-    rows.append([LABELS["acc_rad2_s"]] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
+    if u_unit == "deg":
+        rows.append([LABELS["acc_rad2_s"]] + [fmt(metrics[n].get("acc_rad2_s")) for n in names])
     if any("max_e_over_rho" in metrics[n] for n in names):
         rows.append([LABELS["max_e_over_rho"]] + [
             num(metrics[n].get("max_e_over_rho"), 3) if "max_e_over_rho" in metrics[n] else "—"

@@ -219,7 +219,15 @@ def load_vehicle(
     Monte Carlo that builds a plant per run does not re-read the XML.
     """
     folder = aircraft_dir(name, root)
-    return _load_vehicle(folder, name, root, reset, file_versions(folder))
+    try:
+        return _load_vehicle(folder, name, root, reset, file_versions(folder))
+    except VehicleDataError as err:
+        if name == "asv":
+            raise
+        raise VehicleDataError(
+            f"{err} ([plant] aircraft names an aircraft built like the shipped asv: eq. 2's "
+            "data as properties, its systems and reset file; a stock JSBSim aircraft flies "
+            "with `asv-jsbsim stock NAME --source ROOT`)") from None
 
 
 def file_versions(folder: Path, *, recursive: bool = False) -> tuple:

@@ -141,6 +141,8 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
     """The scenario's plant with ``options`` applied, sensor included."""
     kind = _plant_kind(sc, options.kind)
     cfg = sc.plant
+    if options.plant is not None:  # a plant of its own (a stock aircraft): its own trim
+        return _with_sensor(sc, options.plant, options)
     vehicle = None
     if kind != sc.plant.kind or options.alpha_op_deg is None:
         vehicle = load_vehicle(cfg.aircraft)
@@ -148,8 +150,6 @@ def build_plant(sc: Scenario, options: PlantOptions = PlantOptions()) -> Plant:
         if why:
             raise ConfigurationError(f"scenario {sc.name!r}: {why}")
     pert = {**sc.perturbations, **(options.perturbations or {})}
-    if options.plant is not None:
-        return _with_sensor(sc, options.plant, options)
     vehicle = vehicle or load_vehicle(cfg.aircraft)
     cond = flight_condition(sc, vehicle)
     delayed = bool(np.any(np.asarray(options.input_delay_s) != 0))
@@ -349,17 +349,26 @@ class ScenarioResult:
     scenario: Scenario
     plant: str
     results: dict[str, RunResult]
+    #: the unit of the command u: the ASV's fin deflection in degrees, or a stock aircraft's
+    #: command property (ACC is then in that unit² · s and has no radian form)
+    u_unit: str = "deg"
 
     def metrics(self) -> dict[str, dict]:
-        """``{controller: {ct_s, av_deg, sd_deg, acc_deg2_s, ...}}`` (the metrics.json keys)."""
-        return {name: {**r.metrics.to_dict(), "status": str(r.status[0])}
-                for name, r in self.results.items()}
+        """``{controller: {ct_s, av_deg, sd_deg, acc_deg2_s, ...}}`` (the metrics.json keys;
+        with another ``u_unit``, ``acc_deg2_s`` is in that unit² · s and ``acc_rad2_s`` is
+        left out)."""
+        out = {name: {**r.metrics.to_dict(), "status": str(r.status[0])}
+               for name, r in self.results.items()}
+        if self.u_unit != "deg":
+            for m in out.values():
+                m.pop("acc_rad2_s", None)
+        return out
 
     def table(self, *, markdown: bool = False) -> str:
         from ..output.tables import metrics_table
 
         return metrics_table(self.metrics(), title=f"{self.scenario.name} on {self.plant}",
-                             markdown=markdown)
+                             markdown=markdown, u_unit=self.u_unit)
 
     def to_pandas(self):
         """One tidy DataFrame of every controller's time series (needs pandas)."""

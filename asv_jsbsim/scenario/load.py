@@ -33,11 +33,12 @@ _STRINGS = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:\\.|[^"\\\n])*"|
 
 
 def find_scenario(name_or_path: str | Path) -> Path:
-    """A scenario file by path, or a shipped one by name (``case1_nominal``)."""
+    """A scenario file by path, or a shipped one by name (``case1_nominal`` or
+    ``case1_nominal.toml`` when no such file is in the current folder)."""
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
+    if p.exists() or p.parent != Path(".") or p.suffix not in ("", ".toml"):
         return p
-    shipped = scenario_dir() / f"{p.name}.toml"
+    shipped = scenario_dir() / f"{p.stem}.toml"
     return shipped if shipped.exists() else p
 
 
@@ -104,8 +105,9 @@ def _nesting_problem(text: str) -> str | None:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate ``path`` (TOML). Errors name the file and every problem."""
-    p = Path(path)
+    """Read and validate a scenario: a TOML file, or a shipped scenario by name
+    (:func:`find_scenario`). Errors name the file and every problem."""
+    p = find_scenario(path)
     try:
         if p.is_dir():
             raise ScenarioError(str(p), ["cannot read the file: it is a folder"])

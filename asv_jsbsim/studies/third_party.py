@@ -20,11 +20,27 @@ from ..scenario.build import (
 from ..scenario.schema import Scenario
 from ..sim.loop import Observer
 
-__all__ = ["STOCK_CASES", "fly_stock"]
+__all__ = ["STOCK_CASES", "STOCK_MACH_FACTORS", "fly_stock", "stock_envelope"]
 
 #: The stock aircraft and flight conditions of the docs and tests (JSBSim's trim works there).
 STOCK_CASES = {"Concorde": {"mach": 2.0, "altitude_ft": 55_000.0},
-               "f16": {"mach": 0.9, "altitude_ft": 30_000.0}}
+               "f16": {"mach": 0.9, "altitude_ft": 30_000.0},
+               "737": {"mach": 0.78, "altitude_ft": 35_000.0}}
+
+
+#: A stock aircraft's Mach range, as factors of its trim Mach, where the scenario leaves
+#: ``[envelope] mach_range`` at its default (the ASV's (0.5, 10) around Mach 3.4).
+STOCK_MACH_FACTORS = (0.15, 3.0)
+
+
+def stock_envelope(sc: Scenario, mach: float) -> Scenario:
+    """``sc`` with its Mach range around ``mach`` (:data:`STOCK_MACH_FACTORS`) unless the
+    scenario sets ``mach_range`` itself: the default is the ASV's."""
+    if "mach_range" in sc.envelope.model_fields_set:
+        return sc
+    lo, hi = STOCK_MACH_FACTORS
+    env = sc.envelope.model_copy(update={"mach_range": (lo * mach, hi * mach)})
+    return sc.model_copy(update={"envelope": env})
 
 
 def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_ft: float,
@@ -35,8 +51,10 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
     """Install the system into a copy of ``aircraft`` under ``root`` (a JSBSim root of its
     own) and fly ``sc``'s controllers on it. The scenario's plant section (the ASV's flight
     condition, perturbations, events) does not apply to another aircraft: perturbations and
-    events are refused; the flight condition is ``mach`` / ``altitude_ft``. If a flight
-    fails, the installed copy is removed again."""
+    events are refused; the flight condition is ``mach`` / ``altitude_ft``, and the envelope's
+    Mach range is taken around it (:func:`stock_envelope`). If a flight fails, the installed
+    copy is removed again."""
+    sc = stock_envelope(sc, mach)
     if sc.perturbations or sc.events:
         raise ConfigurationError(f"scenario {sc.name!r}: perturbations and events act on the "
                                  "ASV's hooks; a stock aircraft has none")
@@ -57,4 +75,4 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
     except BaseException:
         plant.discard()
         raise
-    return ScenarioResult(sc, f"{aircraft} (JSBSim)", out)
+    return ScenarioResult(sc, f"{aircraft} (JSBSim)", out, u_unit=plant.host.interface.command)

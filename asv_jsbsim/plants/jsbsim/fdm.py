@@ -8,6 +8,7 @@ flat-like, non-rotating planet so that the 6-DOF matches the paper's flat model,
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import tempfile
@@ -33,6 +34,7 @@ __all__ = [
     "create_fdm",
     "flat_planet_xml",
     "linearise",
+    "load_aircraft",
     "quiet",
     "set_cruise_ic",
     "trim",
@@ -178,7 +180,10 @@ def flat_planet_xml() -> str:
     return _planet_xml()
 
 
-def _load(fdm: jsbsim.FGFDMExec, name: str) -> None:
+def load_aircraft(fdm: jsbsim.FGFDMExec, name: str) -> None:
+    """``fdm.load_model(name)`` from the root's ``aircraft/`` with a clear error, the
+    aircraft's own file outputs (a stock aircraft's CSV log) sent to the null device: a flight
+    of this tool writes only the files it lists."""
     fdm.set_aircraft_path("aircraft")
     try:
         loaded = fdm.load_model(name)
@@ -189,6 +194,10 @@ def _load(fdm: jsbsim.FGFDMExec, name: str) -> None:
                           ) from None
     if not loaded:
         raise JSBSimError(f"JSBSim could not load aircraft {name!r} from {fdm.get_root_dir()}")
+    for n in range(64):  # file outputs take a new name until run_ic() opens them
+        if not fdm.get_output_filename(n):
+            break
+        fdm.set_output_filename(n, os.devnull)  # False for a socket output: left as it is
 
 
 def create_fdm(
@@ -215,7 +224,7 @@ def create_fdm(
     if not flat_earth:
         fdm = jsbsim.FGFDMExec(str(root))
         fdm.set_dt(dt)
-        _load(fdm, name)
+        load_aircraft(fdm, name)
         return fdm
     with tempfile.TemporaryDirectory(prefix="asv-flat-") as tmp:
         shutil.copytree(folder, Path(tmp) / "aircraft" / name)
@@ -229,7 +238,7 @@ def create_fdm(
         xml.write_text(text[: match.end()] + _planet_xml() + text[match.end() :])
         fdm = jsbsim.FGFDMExec(tmp)
         fdm.set_dt(dt)
-        _load(fdm, name)
+        load_aircraft(fdm, name)
     return fdm
 
 

@@ -11,6 +11,7 @@ the controller "does not need the knowledge of the flight dynamic model".
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from ...errors import (
 )
 from ...units import DEG, FT
 from ..base import Sample
+from .fdm import load_aircraft
 from .system import HostInterface, check_destination, install
 
 __all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "stock_root"]
@@ -41,8 +43,8 @@ def stock_root() -> Path:
 class HostAircraft:
     """How the system is wired into a host aircraft: its interface names, the travel of the
     applied command (absolute, units of the command; used by the funnel yield) and how b0 is
-    identified (the extreme pitch acceleration per unit command within ``identify_window_s``
-    of a step of ``identify_step``)."""
+    identified (:func:`identify_b0`: the pitch acceleration per unit of the applied input at
+    its extreme within ``identify_window_s`` of a command step of ``identify_step``)."""
 
     interface: HostInterface = field(default_factory=lambda: HostInterface(
         applied="fcs/elevator-pos-norm", command="fcs/elevator-cmd-norm"))
@@ -64,6 +66,12 @@ HOSTS: dict[str, HostAircraft] = {
         travel=(-1.0, 0.44),
         note="stick + pitch trim after the CAS's g limiter (fcs/elevator-cmd-limiter, -1 .. "
              "0.44) into the pitch CAS; b0 identified through the CAS"),
+    # the stick reaches the surface through a lag (60/s) and a hysteresis (0.05 rad): the
+    # LESO gets the pitch input before them (stick + trim + autopilot, clipped to +-1)
+    "c172x": HostAircraft(
+        interface=HostInterface(applied="fcs/pitch-trim-sum", command="fcs/elevator-cmd-norm"),
+        note="stick + pitch trim + autopilot, clipped to +-1 (fcs/pitch-trim-sum), before the "
+             "elevator's lag and hysteresis; b0 identified through them"),
 }
 
 
@@ -73,9 +81,7 @@ def _load(root: Path, name: str, dt: float, engines: Path) -> jsbsim.FGFDMExec:
     fdm.set_dt(dt)  # before load_model: FCS components cache dt
     fdm.set_engine_path(str(engines / "engine"))
     fdm.set_systems_path(str(engines / "systems"))
-    fdm.set_aircraft_path("aircraft")
-    if not fdm.load_model(name):
-        raise JSBSimError(f"JSBSim could not load aircraft {name!r} from {root}")
+    load_aircraft(fdm, name)
     return fdm
 
 
@@ -94,19 +100,37 @@ def _trim(fdm: jsbsim.FGFDMExec, mach: float, altitude_ft: float) -> None:
                         f"{exc}") from exc
 
 
-def identify_b0(fdm: jsbsim.FGFDMExec, host: HostAircraft) -> float:
-    """b0 (deg/s² per unit of command) of a trimmed FDM: step the command by
-    ``host.identify_step`` and take the extreme change of the pitch acceleration within
-    ``host.identify_window_s`` over the step. The FDM is flown on: use a throw-away one."""
-    q0 = fdm["accelerations/qdot-rad_sec2"]
-    fdm[host.interface.command] = fdm[host.interface.command] + host.identify_step
-    frames = max(1, round(host.identify_window_s / fdm.get_delta_t()))
-    dq = []
-    for _ in range(frames):
-        fdm.run()
-        dq.append(fdm["accelerations/qdot-rad_sec2"] - q0)
-    d = np.array(dq)
-    return float(d[np.argmax(np.abs(d))] * DEG / host.identify_step)
+def identify_b0(fresh: Callable[[], jsbsim.FGFDMExec], host: HostAircraft,
+                attempts: int = 3) -> tuple[float, float, float]:
+    """b0 (deg/s² per unit of the applied input the LESO is fed) of a trimmed flight, with the
+    step and window that gave it: ``fresh()`` makes a trimmed FDM; two are flown side by
+    side, one with the command stepped by ``host.identify_step``, and over
+    ``host.identify_window_s`` b0 = Δq̇ / Δapplied at the frame of the extreme Δq̇ (both
+    differences between the twins: the flight's own drift is removed; dividing by the applied
+    change, not the step, covers a servo's lag). When the applied input did not follow (less
+    than a fifth of the step: an actuator's hysteresis swallows a small step) the step and the
+    window grow fivefold, up to ``attempts`` times; then ConfigurationError."""
+    i = host.interface
+    step, window = host.identify_step, host.identify_window_s
+    for _ in range(attempts):
+        moved, still = fresh(), fresh()
+        moved[i.command] = moved[i.command] + step
+        frames = max(1, round(window / moved.get_delta_t()))
+        dq, du = np.empty(frames), np.empty(frames)
+        for k in range(frames):
+            moved.run()
+            still.run()
+            dq[k] = moved["accelerations/qdot-rad_sec2"] - still["accelerations/qdot-rad_sec2"]
+            du[k] = moved[i.applied] - still[i.applied]
+        k = int(np.argmax(np.abs(dq)))
+        if abs(du[k]) >= 0.2 * abs(step) and dq[k] != 0.0:
+            return float(dq[k] * DEG / du[k]), step, window
+        step, window = 5.0 * step, 5.0 * window
+    raise ConfigurationError(
+        f"b0 could not be identified: {i.applied} did not follow a step of {i.command} (last "
+        f"tried {step / 5:g} over {window / 5:g} s): is it the pitch input as it acts, in the "
+        "command's units? (`asv-jsbsim stock --applied PROP`; a larger first step: "
+        "HostAircraft(identify_step=..., identify_window_s=...))")
 
 
 class StockAircraftPlant:
@@ -140,8 +164,7 @@ class StockAircraftPlant:
                              None)
         try:
             self._install()
-            probe = self._fresh_fdm()
-            self.b0 = identify_b0(probe, self.host)
+            self.b0, *self.identification = identify_b0(self._fresh_fdm, self.host)
             self.fdm = None
             self.reset()
         except BaseException:
@@ -171,6 +194,12 @@ class StockAircraftPlant:
 
     def _fresh_fdm(self) -> jsbsim.FGFDMExec:
         fdm = _load(self.dest, self.aircraft, self.dt, self.source)
+        pm = fdm.get_property_manager()
+        i = self.host.interface
+        missing = [n for n in (i.measured, i.applied, i.command) if pm.get_node(n) is None]
+        if missing:
+            raise PropertyNotFoundError(f"{self.aircraft} has no property {', '.join(missing)} "
+                                        "(the host's wiring: --command, --applied)")
         _trim(fdm, self.mach, self.altitude_ft)
         return fdm
 
@@ -246,7 +275,7 @@ class StockAircraftPlant:
                 "installed_copy": str(self.dest), "mach": self.mach,
                 "altitude_ft": self.altitude_ft, "h_s": self.h, "jsbsim_dt_s": self.dt,
                 "b_deg_s2_per_unit": self.b0, "b0_identification": {
-                    "step": self.host.identify_step, "window_s": self.host.identify_window_s},
+                    "step": self.identification[0], "window_s": self.identification[1]},
                 "host": {"measured": i.measured, "applied": i.applied, "command": i.command,
                          "travel": list(self.host.travel), "note": self.host.note},
                 "trim": self.trim}

@@ -26,6 +26,7 @@ __all__ = [
     "ASV_HOST",
     "CONTROLLER_SYSTEM",
     "METRICS_SYSTEM",
+    "PROPERTY_NAME",
     "SCENARIO_SYSTEM",
     "HostInterface",
     "P",
@@ -114,7 +115,8 @@ class HostInterface:
 
 #: The names the shipped files use (the ASV's own elevator path).
 ASV_HOST = HostInterface()
-_PROPERTY = re.compile(r"^[A-Za-z0-9_./\[\]-]+$")
+#: What a JSBSim property name may hold.
+PROPERTY_NAME = re.compile(r"^[A-Za-z0-9_./\[\]-]+$")
 
 
 def system_text(name: str, host: HostInterface = ASV_HOST, *, source: Path | None = None) -> str:
@@ -124,7 +126,7 @@ def system_text(name: str, host: HostInterface = ASV_HOST, *, source: Path | Non
     text = (folder / f"{name}.xml").read_text(encoding="utf-8")
     for field in ("measured", "applied", "command"):
         old, new = getattr(ASV_HOST, field), getattr(host, field)
-        if not _PROPERTY.match(new):
+        if not PROPERTY_NAME.match(new):
             raise JSBSimError(f"host property {new!r} is not a JSBSim property name")
         text = text.replace(f" {old} ", f" {new} ")
     return text

@@ -358,8 +358,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     target = Path(path)
     check_no_link(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=PARTIAL_SUFFIX,
-                               dir=target.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=PARTIAL_SUFFIX,
+                                   dir=target.parent)
+    except OSError as err:  # an unwritable folder: name the file asked for, not the temporary
+        raise OSError(err.errno, err.strerror, str(target)) from None
     os.close(fd)
     try:
         note_partial(tmp)
@@ -369,8 +372,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         note_written(target)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
-        if err.filename is None:  # a failed write (a full disk): say which file
-            raise OSError(err.errno, err.strerror, str(target)) from err
+        if err.filename is None or str(err.filename) == tmp:  # a failed write (a full disk),
+            raise OSError(err.errno, err.strerror, str(target)) from err  # say which file
         raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

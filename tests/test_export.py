@@ -170,3 +170,11 @@ def test_an_export_onto_its_own_aircraft_root_is_refused(tmp_path, capsys, monke
                  str(tmp_path), "--overwrite"]) == 2
     assert "would overwrite its source aircraft" in capsys.readouterr().err
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
+def test_export_run_with_a_bad_stock_cli_writes_nothing(tmp_path, capsys):
+    """--jsbsim is checked before the export is written (it was written, then refused)."""
+    out = tmp_path / "ex"
+    assert main(["export", "case1_nominal", "--run", "--jsbsim", str(tmp_path / "nope"),
+                 "--out", str(out)]) == 2
+    assert "not an executable" in capsys.readouterr().err and not out.exists()

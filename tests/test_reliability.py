@@ -701,3 +701,19 @@ def test_a_pool_study_stopped_as_timeout_stops_it_exits_cleanly(tmp_path: Path, 
     keys = {(r["run"], r["controller"]) for r in rows}
     runs, ctrls = {r["run"] for r in rows}, {r["controller"] for r in rows}
     assert len(keys) == len(rows) == 60 * len(ctrls) and runs == set(range(60))  # all, once
+
+
+def test_an_unwritable_folder_is_reported_with_the_file_asked_for(tmp_path, monkeypatch):
+    """The temporary file beside it cannot be made: the error names the file the user asked
+    for, not the hidden temporary name."""
+    import tempfile
+
+    from asv_jsbsim.files import write_text
+
+    def refuse(*a, dir=None, **k):
+        raise PermissionError(13, "Permission denied", f"{dir}/.foo.toml.x1y2.partial")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    with pytest.raises(PermissionError) as err:
+        write_text(tmp_path / "ro" / "foo.toml", "x")
+    assert err.value.filename == str(tmp_path / "ro" / "foo.toml")

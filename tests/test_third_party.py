@@ -188,3 +188,9 @@ def test_installing_onto_the_source_is_refused_and_the_source_stays(tmp_path, ca
                  "--rerun", "off"]) == 2
     assert "would overwrite its source" in capsys.readouterr().err
     assert (src / "aircraft" / "Concorde" / "Concorde.xml").is_file()
+
+
+def test_an_unknown_stock_aircraft_is_named_before_the_flight_condition(tmp_path, capsys):
+    assert main(["stock", "NoSuchPlane", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "aircraft 'NoSuchPlane' not found" in err and "--mach" not in err

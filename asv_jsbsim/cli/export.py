@@ -10,7 +10,13 @@ from ..errors import EXIT_OK
 from ..files import output_folder
 from ..output.tables import grid
 from ..scenario.build import PlantOptions, fly
-from ..studies.export import export_scenario, run_stock_cli, score_csv, write_score
+from ..studies.export import (
+    export_scenario,
+    find_stock_cli,
+    run_stock_cli,
+    score_csv,
+    write_score,
+)
 from .common import GLOBAL_FLAGS, add_out_flags, log, scenario_and_controllers
 
 __all__ = ["cmd_export", "register"]
@@ -42,6 +48,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     sc, names = scenario_and_controllers(args.scenario, args.controller)
     name = names[0] if args.controller else None
     out_dir = args.out if args.out is not None else Path("out") / "export" / sc.name
+    if args.run:
+        find_stock_cli(args.jsbsim)  # a bad --jsbsim before anything is written
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim export") as out:
         exp = export_scenario(sc, name, out, overwrite=args.overwrite)
         print(f"wrote {exp.folder}: {exp.script.relative_to(exp.folder)} (controller "

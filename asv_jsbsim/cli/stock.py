@@ -11,8 +11,9 @@ from pathlib import Path
 from ..errors import EXIT_DIVERGED, EXIT_OK, ScenarioError, UsageError
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
-from ..plants.jsbsim.stock import HOSTS, HostAircraft
+from ..plants.jsbsim.stock import HOSTS, HostAircraft, stock_root
 from ..plants.jsbsim.system import PROPERTY_NAME
+from ..plants.vehicle import aircraft_dir
 from ..scenario.load import parse_scenario
 from ..scenario.schema import Scenario
 from ..studies.third_party import STOCK_CASES, fly_stock
@@ -79,6 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_stock(args: argparse.Namespace) -> int:
     sc, names = scenario_and_controllers(args.scenario, args.controller)
+    aircraft_dir(args.aircraft, args.source or stock_root())  # an unknown name first
     known = STOCK_CASES.get(args.aircraft, {})
     mach = args.mach if args.mach is not None else known.get("mach")
     alt = args.altitude_ft if args.altitude_ft is not None else known.get("altitude_ft")

@@ -58,8 +58,8 @@ from ..sim.inside import controller_properties, metrics_properties
 from ..sim.metrics import Metrics, metrics_from_trace
 from ..sim.scenario_xml import CMD_SCALE, constant_command, scenario_system
 
-__all__ = ["CSV_COLUMNS", "Export", "export_scenario", "run_stock_cli", "score_csv",
-           "write_score"]
+__all__ = ["CSV_COLUMNS", "Export", "export_scenario", "find_stock_cli", "run_stock_cli",
+           "score_csv", "write_score"]
 
 #: CSV caption → property, one row per frame (the output rate is the frame rate).
 CSV_COLUMNS = {
@@ -260,7 +260,7 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
     return info
 
 
-def _executable(jsbsim: str | None) -> str:
+def find_stock_cli(jsbsim: str | None) -> str:
     """The absolute path of the stock CLI: ``jsbsim`` (a path, relative to the current folder,
     or a name on PATH), by default the one on PATH, else the one beside this Python."""
     if jsbsim is None:
@@ -316,11 +316,11 @@ def _kill(proc: subprocess.Popen) -> None:
 
 
 def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600.0) -> Path:
-    """Run the stock ``jsbsim`` executable (see :func:`_executable`) on the export, in its
+    """Run the stock ``jsbsim`` executable (see :func:`find_stock_cli`) on the export, in its
     folder, for at most ``timeout_s``; the CSV's path. JSBSim writes the CSV under a journaled
     temporary name (its ``--outputlogfile``), renamed when it has finished: a killed command
     leaves no truncated CSV under the final name."""
-    exe = _executable(jsbsim)
+    exe = find_stock_cli(jsbsim)
     path = exp.folder / exp.csv_name
     path.unlink(missing_ok=True)  # never score the CSV of an earlier run
     tmp = exp.folder / f".{exp.csv_name}.{os.getpid()}{PARTIAL_SUFFIX}"

@@ -64,15 +64,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="where the loop runs (default jsbsim)")
     p.add_argument("--source", type=Path, default=None, metavar="ROOT",
                    help="JSBSim root holding the aircraft (default: the jsbsim wheel's)")
-    w = p.add_argument_group("wiring into the host (default: the tested aircraft's, else "
-                             "fcs/elevator-cmd-norm, fcs/elevator-pos-norm, -1 .. 1)")
+    w = p.add_argument_group("wiring into the host (defaults: the tested aircraft's)")
     w.add_argument("--command", dest="host_command", metavar="PROP", default=None,
-                   help="the host property u is written to (added to its pitch path: the stick)")
+                   help="the host property u is written to (added to its pitch path: the "
+                        "stick; default fcs/elevator-cmd-norm)")
     w.add_argument("--applied", metavar="PROP", default=None,
                    help="the host property the LESO is fed: the pitch input as it acted, in "
-                        "the units of --command")
+                        "the units of --command (default fcs/elevator-pos-norm)")
     w.add_argument("--travel", type=float, nargs=2, metavar=("LO", "HI"), default=None,
-                   help="the travel of --applied (the funnel yields when it saturates)")
+                   help="the travel of --applied, for the funnel's yield to a saturated "
+                        "input (default -1 1)")
     add_out_flags(p, "out/stock-<aircraft>")
     add_telemetry_flags(p)
     p.set_defaults(func=cmd_stock)

@@ -443,3 +443,58 @@ def test_vectorised_command_amplitudes_equal_single_runs(name, make, stub_vehicl
         p1 = ReducedPitchModel(stub_vehicle, case1_condition)
         singles.append(simulate(p1, make(p1.b0), Step(amplitude_deg=float(a)), n * h))
     assert_batch_equals_singles(batch, singles)
+
+
+# -- boundaries: each comparison's side of equality, as the docstrings define it ------------------
+def test_boundaries_of_the_ppc_parameters_and_the_initial_funnel():
+    """yield_lambda must be below 1 − clamp_margin (equal is refused: the yield would sit on the
+    clamp); an initial error between ρ0(1 − margin) and ρ0 is outside the funnel (its λ would
+    be clamped at once)."""
+    with pytest.raises(ValueError, match="yield_lambda"):
+        LADRCPPC(-53.0, clamp_margin=0.25, yield_lambda=0.75)
+    LADRCPPC(-53.0, clamp_margin=0.25, yield_lambda=0.7499)
+    ctl = LADRCPPC(-53.0, rho0=1.5)
+    with pytest.raises(FunnelError):
+        ctl.reset(0.0, 1.5 * (1 - ctl.clamp_margin / 2))
+    ctl.reset(0.0, 1.5 * (1 - 2 * ctl.clamp_margin))
+
+
+def test_a_command_jump_equal_to_the_step_threshold_does_not_restart():
+    """Restart when |Δx1c| > step_threshold (strictly), scalar and per run."""
+    for r1 in (0.5, np.array([0.5, 0.5 + 1e-9])):
+        ctl = LADRCPPC(-53.0, step_threshold=0.5)
+        r0 = 0.0 * r1
+        ctl.reset(0.0 * r1, r0)
+        ctl.update(0.0, 0.0 * r1, r0, 0.0 * r1)
+        ctl.update(0.3, 0.0 * r1, r1, 0.0 * r1)
+        restarted = np.asarray(ctl.rho) == ctl.rho0  # a restart puts ρ back at ρ0 now
+        np.testing.assert_array_equal(restarted, np.asarray(r1) > 0.5)
+
+
+def test_a_yield_in_one_run_keeps_the_other_runs_earlier_yield():
+    """Per run: run 0 yields first; when run 1 yields later, run 0 keeps its own ρ0' (not the
+    configured ρ0), exactly as each run flown alone."""
+    r = np.array([1.0, 0.3])
+
+    def fly(ctl, r, steps):
+        out = []
+        y = 0.0 * r
+        ctl.reset(y, r, 0.0)
+        for t, rr in steps:
+            ctl.leso.reset(y)  # the estimate kept at rest: λ follows the command alone
+            ctl.update(t, y, rr, y)
+            out.append(np.array(ctl.rho, dtype=float))
+        return out
+
+    # at 0.4 s run 0's command returns to 0 (no more yield) and run 1's grows, so that it
+    # saturates and yields while run 0 does not
+    later = np.array([0.0, 1.6])
+    steps = [(0.0, r), (0.2, r), (0.4, later), (0.6, later), (0.8, later), (1.0, later)]
+    ctl = LADRCPPC(-50.0, rho0=1.5, saturation_samples=1, limits=FIN, restart_on_step=False)
+    batch = fly(ctl, r, steps)
+    assert ctl.yield_count[0] == 1 and ctl.yield_count[1] >= 1
+    for i in range(2):
+        alone = fly(LADRCPPC(-50.0, rho0=1.5, saturation_samples=1, limits=FIN,
+                             restart_on_step=False), float(r[i]), [(t, float(rr[i]))
+                                                                   for t, rr in steps])
+        assert [float(b[i]) for b in batch] == [float(a) for a in alone]

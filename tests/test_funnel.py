@@ -131,3 +131,12 @@ def test_transform_float_and_array_agree():
     lam = np.linspace(-0.999, 0.999, 2001)
     assert np.array_equal(inverse_transform(lam), [inverse_transform(float(x)) for x in lam])
     assert isinstance(transform(0.5), float) and isinstance(inverse_transform(0.5), float)
+
+
+def test_lambda_on_the_clamp_bound_is_not_clamped():
+    """|λ| > 1 − margin is clamped; equal to it is not (scalar and array)."""
+    m = 1e-6
+    assert clamp_normalised_error(1 - m, m) == (1 - m, False)
+    assert clamp_normalised_error(-(1 - m), m) == (-(1 - m), False)
+    _, clamped = clamp_normalised_error(np.array([1 - m, -(1 - m)]), m)
+    assert not clamped.any()

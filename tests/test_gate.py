@@ -369,3 +369,13 @@ def test_quantities_missing_from_the_baseline_fail_the_drift_check():
                    checks=[], drift=drift)
     assert not r.ok and "0 of 1 moved" in r.headline()
     assert "1 not in the baseline (doublet" in r.headline()
+
+
+def test_the_drift_allowed_is_the_larger_of_the_absolute_and_relative_bounds():
+    """max(abs, rel·|baseline|): the absolute floor for a quantity near zero, the relative
+    bound for a large one."""
+    from asv_jsbsim.studies.validation.tolerances import DriftRule
+
+    rule = DriftRule(rel=0.01, abs=1e-6)
+    assert rule.allowed(0.0) == 1e-6 and rule.allowed(-1e-5) == 1e-6
+    assert rule.allowed(2.0) == 0.02 and rule.allowed(-2.0) == 0.02

@@ -244,3 +244,38 @@ def test_a_run_that_leaves_the_envelope_during_a_hold_gets_no_ct():
     assert m.run(0).ct_s == 0.0 and m.run(0).ct_loose_s == 0.0
     assert m.run(1).ct_s is None and m.run(1).ct_loose_s is None
     assert m.run(1).av_deg == 0.0  # its five samples inside
+
+
+def test_tolerance_and_funnel_boundaries_are_inclusive_as_documented():
+    """|e| equal to a tolerance is inside it (1e-6, 1e-4, 1e-3°: no "last sample outside"),
+    |e|/ρ equal to 1 is a violation (|e| ≥ ρ), a run outside only at sample 0 has its last
+    sample outside at t = 0 (not "none"); the same in the batch and the single-run
+    accumulators."""
+    from asv_jsbsim.sim.metrics import ScalarMetricAccumulator
+
+    h = 1e-3
+    for tol in (1e-6, 1e-4, 1e-3):
+        e = np.full(30, tol)
+        e[0] = 1.0
+        for acc in (MetricAccumulator(1, h, funnel=True), ScalarMetricAccumulator(h, funnel=True)):
+            scalar = isinstance(acc, ScalarMetricAccumulator)
+            for x in e:
+                rho = 1.0 if x == 1.0 else tol  # |e|/ρ = 1 at every sample
+                acc.add(float(x), 0.0, rho) if scalar else acc.add(
+                    np.array([x]), np.zeros(1), np.array([rho]))
+            m = acc.result()
+            d = m.to_dict() if scalar else m.run(0).to_dict()
+            key = {1e-6: "1e-6", 1e-4: "1e-4", 1e-3: "1e-3"}[tol]
+            assert d[f"last_out_{key}_s"] == 0.0, (type(acc).__name__, tol)
+            assert d[f"settle_{key}_s"] == pytest.approx(h), (type(acc).__name__, tol)
+            assert d["funnel_violation_samples"] == 30  # |e|/ρ = 1 at every sample
+
+
+def test_a_run_outside_the_envelope_keeps_its_funnel_maximum():
+    """A masked (inactive) run with a non-finite ρ adds nothing to its max |e|/ρ."""
+    acc = MetricAccumulator(2, 1e-3, funnel=True)
+    active = np.array([True, True])
+    acc._add_masked(np.array([0.5, 0.5]), np.zeros(2), np.array([1.0, 1.0]), active)
+    acc._add_masked(np.array([0.5, np.nan]), np.zeros(2), np.array([1.0, np.nan]),
+                    np.array([True, False]))
+    np.testing.assert_array_equal(acc.max_ratio, [0.5, 0.5])

@@ -194,3 +194,68 @@ def test_an_unknown_stock_aircraft_is_named_before_the_flight_condition(tmp_path
     assert main(["stock", "NoSuchPlane", "--out", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err
     assert "aircraft 'NoSuchPlane' not found" in err and "--mach" not in err
+
+
+def test_the_include_skips_elements_commented_out_and_network_io_is_removed(tmp_path):
+    """Against the XML parser's view of the edited file: the controller goes before the first
+    real system (the 787-8 comments one out above it: the include landed in the comment and
+    the controller never loaded), and a copy flown here loses the aircraft's own top-level
+    <input> (a listening socket: `set` commands from the network) and <output> elements, while
+    an FCS component's <input>/<output> children and commented ones stay."""
+    import xml.etree.ElementTree as ET
+
+    from asv_jsbsim.plants.jsbsim.system import include_systems, remove_network_io
+
+    f = tmp_path / "x.xml"
+    f.write_text("""<?xml version="1.0"?>
+<fdm_config name="x">
+  <!-- <input port="1"/> <system file="old"/ -->
+  <input port="5137"/>
+  <output name="log.csv" type="CSV" rate="10"> <rates> ON </rates> </output>
+  <![CDATA[ <system file="nope"/> ]]>
+  <flight_control name="fcs">
+    <channel name="c"><summer name="s"><input>fcs/a</input><output>fcs/b</output></summer>
+    </channel>
+  </flight_control>
+  <input port="5139" type="QTJSBSIM" rate="20"/>
+</fdm_config>
+""")
+    removed = remove_network_io(f)
+    include_systems(f, ["ladrc_ppc"], before=None)
+    root = ET.parse(f).getroot()
+    assert [c.tag for c in root] == ["system", "flight_control"]
+    assert root[0].get("file") == "ladrc_ppc"
+    assert [e.text for e in root.iter("input")] == ["fcs/a"]
+    assert [e.text for e in root.iter("output")] == ["fcs/b"]
+    assert len(removed) == 3 and "<!-- <input port=\"1\"/>" in f.read_text()
+
+
+def test_the_787_flies_with_its_commented_out_system_and_the_737_opens_no_socket(tmp_path):
+    """Two wheel aircraft this tool did not write: the 787-8 (a <system> commented out before
+    its first real one) gets its controller; the 737's two <input> sockets are gone from the
+    copy (before: bound on 0.0.0.0:5137 and 5139, and "Could not bind" on stdout from the
+    second FDM of the process)."""
+    import xml.etree.ElementTree as ET
+
+    from asv_jsbsim.plants.jsbsim.system import P
+
+    p = StockAircraftPlant("787-8", tmp_path / "a", mach=0.5, altitude_ft=10_000.0)
+    assert p.fdm.get_property_manager().get_node(P.ppc) is not None
+    assert p.b0 < 0
+    p = StockAircraftPlant("737", tmp_path / "b", mach=0.78, altitude_ft=35_000.0)
+    copy = ET.parse(tmp_path / "b" / "aircraft" / "737" / "737.xml").getroot()
+    source = ET.parse(stock_root() / "aircraft" / "737" / "737.xml").getroot()
+    assert [c.tag for c in source].count("input") == 2
+    assert "input" not in [c.tag for c in copy]
+
+
+def test_an_aircraft_that_needs_its_hosts_properties_is_a_clear_error(tmp_path, capsys):
+    """The L17 reads fcs/flaps-pos-deg, which only FlightGear defines: JSBSim's run_ic()
+    raises; the command said "internal error ... please report it" (exit 3)."""
+    out = tmp_path / "l17"
+    assert main(["stock", "L17", "--mach", "0.15", "--altitude-ft", "3000", "--out", str(out),
+                 "--rerun", "off"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "JSBSim cannot initialise this aircraft" in err
+    assert "fcs/flaps-pos-deg does not exist" in err and "internal error" not in err
+    assert not (out / "jsbsim").exists()

@@ -29,7 +29,7 @@ from ...errors import (
 from ...units import DEG, FT
 from ..base import Sample
 from .fdm import load_aircraft
-from .system import HostInterface, check_destination, install
+from .system import HostInterface, P, check_destination, install
 
 __all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "stock_root"]
 
@@ -91,13 +91,21 @@ def _trim(fdm: jsbsim.FGFDMExec, mach: float, altitude_ft: float) -> None:
     fdm["ic/gamma-deg"] = 0.0
     fdm["ic/psi-true-deg"] = 0.0
     fdm["propulsion/set-running"] = -1  # every engine running
-    if not fdm.run_ic():
-        raise JSBSimError("JSBSim run_ic() failed")
     try:
+        if not fdm.run_ic():
+            raise JSBSimError("JSBSim run_ic() failed")
         fdm.do_trim(int(jsbsim.TrimMode.LONGITUDINAL))
     except jsbsim.TrimFailureError as exc:
         raise TrimError(f"JSBSim's longitudinal trim failed at Mach {mach}, {altitude_ft} ft: "
                         f"{exc}") from exc
+    except jsbsim.BaseError as exc:  # e.g. a property only FlightGear defines
+        raise JSBSimError(f"JSBSim cannot initialise this aircraft: {_one_line(exc)} (an "
+                          "aircraft that expects its host to define properties, e.g. "
+                          "FlightGear's, does not fly in plain JSBSim)") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
 
 
 def identify_b0(fresh: Callable[[], jsbsim.FGFDMExec], host: HostAircraft,
@@ -190,12 +198,16 @@ class StockAircraftPlant:
     # -- building ---------------------------------------------------------------------------
     def _install(self) -> None:
         install(self.source, self.aircraft, self.dest, host=self.host.interface,
-                systems=self._systems)
+                systems=self._systems, keep_io=False)
 
     def _fresh_fdm(self) -> jsbsim.FGFDMExec:
         fdm = _load(self.dest, self.aircraft, self.dt, self.source)
         pm = fdm.get_property_manager()
         i = self.host.interface
+        if pm.get_node(P.ppc) is None:
+            raise JSBSimError(f"{self.aircraft}: the installed controller system was not loaded "
+                              f"(see {self.dest / 'aircraft' / self.aircraft / self.aircraft}"
+                              ".xml)")
         missing = [n for n in (i.measured, i.applied, i.command) if pm.get_node(n) is None]
         if missing:
             raise PropertyNotFoundError(f"{self.aircraft} has no property {', '.join(missing)} "

@@ -33,6 +33,7 @@ __all__ = [
     "check_destination",
     "include_systems",
     "install",
+    "remove_network_io",
     "scenario_root",
     "system_text",
 ]
@@ -132,18 +133,68 @@ def system_text(name: str, host: HostInterface = ASV_HOST, *, source: Path | Non
     return text
 
 
+_COMMENT = re.compile(r"<!--[\s\S]*?(?:-->|$)|<!\[CDATA\[[\s\S]*?(?:\]\]>|$)")
+
+
+def _masked(text: str) -> str:
+    """``text`` with its comments and CDATA sections blanked (same length): a search in it
+    finds only real markup (a host may comment an element out: the 787-8's ``<!-- system``)."""
+    return _COMMENT.sub(lambda m: " " * len(m.group()), text)
+
+
 def include_systems(main_xml: Path, names: list[str], *, before: str | None) -> None:
     """Include ``<system file=NAME/>`` for each name, before the element matching ``before``
-    (a regex) or, if None, before the first ``<system``/``<autopilot``/``<flight_control``."""
+    (a regex) or, if None, before the first ``<system``/``<autopilot``/``<flight_control``
+    (outside comments), else before ``</fdm_config>``."""
     text = main_xml.read_text(encoding="utf-8")
+    masked = _masked(text)
     pattern = before or r"<(system|autopilot|flight_control)\b"
-    match = re.search(pattern, text)
+    match = re.search(pattern, masked) or re.search(r"</fdm_config\s*>", masked)
     if match is None:
-        match = re.search(r"</fdm_config>", text)
-        if match is None:
-            raise JSBSimError(f"{main_xml}: no <fdm_config> element")
+        raise JSBSimError(f"{main_xml.name}: no <fdm_config> element (not a JSBSim aircraft "
+                          "file of this format)")
     lines = "".join(f'<system file="{n}"/>\n  ' for n in names)
     write_text(main_xml, text[: match.start()] + lines + text[match.start():])
+
+
+_TAG = re.compile(r"<(/?)([A-Za-z_][\w.:-]*)[^>]*?(/?)>")
+
+
+def _top_level(masked: str, names: tuple[str, ...]) -> list[tuple[int, int]]:
+    """Spans of the root element's children called one of ``names`` (an FCS component's own
+    ``<input>``/``<output>`` children are deeper and kept)."""
+    spans, depth, start = [], 0, None
+    for m in _TAG.finditer(masked):
+        closing, name, empty = m.group(1), m.group(2), m.group(3)
+        if closing:
+            depth -= 1
+            if depth == 1 and start is not None:
+                spans.append((start, m.end()))
+                start = None
+            continue
+        if depth == 1 and name in names:
+            if empty:
+                spans.append((m.start(), m.end()))
+            else:
+                start = m.start()
+        if not empty:
+            depth += 1
+    return spans
+
+
+def remove_network_io(main_xml: Path) -> list[str]:
+    """Remove the aircraft file's own ``<input>`` and ``<output>`` elements (children of
+    ``<fdm_config>``, outside comments): a JSBSim input opens a listening socket whose ``set``
+    commands would change the flight being scored, an output sends or writes data nobody asked
+    for. The opening tags removed."""
+    text = main_xml.read_text(encoding="utf-8")
+    spans = _top_level(_masked(text), ("input", "output"))
+    removed = [text[a:b].split(">", 1)[0] + ">" for a, b in spans]
+    for a, b in reversed(spans):
+        text = text[:a] + text[b:]
+    if spans:
+        write_text(main_xml, text)
+    return removed
 
 
 def check_destination(src_root: Path, aircraft: str, dest_root: Path) -> tuple[Path, Path]:
@@ -160,14 +211,16 @@ def check_destination(src_root: Path, aircraft: str, dest_root: Path) -> tuple[P
 
 
 def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterface,
-            metrics: bool = True, systems: Mapping[str, str] | None = None) -> Path:
+            metrics: bool = True, systems: Mapping[str, str] | None = None,
+            keep_io: bool = True) -> Path:
     """Copy ``src_root/aircraft/<aircraft>`` to ``dest_root/aircraft/<aircraft>`` and install the
     ladrc-ppc system (and ladrc-metrics) into the copy, with ``host``'s interface names, before
     the aircraft's first system / flight-control element. ``systems`` (name → XML text) are
-    installed before the controller (e.g. a scenario's command). Returns the copy's folder.
-    The source folder is not touched: a destination that is the source, or inside it, or
-    holds it, is refused; the copy is built beside the destination and replaces an earlier
-    one only when complete."""
+    installed before the controller (e.g. a scenario's command). Unless ``keep_io``, the
+    aircraft's own inputs and outputs are removed (:func:`remove_network_io`: a copy flown by
+    this tool). Returns the copy's folder. The source folder is not touched: a destination
+    that is the source, or inside it, or holds it, is refused; the copy is built beside the
+    destination and replaces an earlier one only when complete."""
     src, dest = check_destination(src_root, aircraft, dest_root)
 
     def edit(copy: Path) -> None:
@@ -180,6 +233,8 @@ def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterfa
             write_text(copy / "Systems" / f"{name}.xml", system_text(name, host))
             names.append(name)
         include_systems(copy / f"{aircraft}.xml", names, before=None)
+        if not keep_io:
+            remove_network_io(copy / f"{aircraft}.xml")
 
     replace_folder(src, dest, edit)
     return dest

@@ -453,6 +453,9 @@ def test_boundaries_of_the_ppc_parameters_and_the_initial_funnel():
     with pytest.raises(ValueError, match="yield_lambda"):
         LADRCPPC(-53.0, clamp_margin=0.25, yield_lambda=0.75)
     LADRCPPC(-53.0, clamp_margin=0.25, yield_lambda=0.7499)
+    LADRCPPC(-53.0, yield_lambda=0.1)  # the smallest: a yield restarts at ρ = 10 |e| at most
+    with pytest.raises(ValueError, match=r"yield_lambda must be in \[0.1, "):
+        LADRCPPC(-53.0, yield_lambda=0.0999)  # 1e-12 restarted at ρ = 1e12° (silent)
     ctl = LADRCPPC(-53.0, rho0=1.5)
     with pytest.raises(FunnelError):
         ctl.reset(0.0, 1.5 * (1 - ctl.clamp_margin / 2))

@@ -28,12 +28,16 @@ from ..errors import ConfigurationError, FunnelError
 from .funnel import DEFAULT_CLAMP_MARGIN, clamp_normalised_error, inverse_transform, ppf
 from .leso import Discretisation, make_leso, positive_finite
 
-__all__ = ["LADRC", "LADRCPPC", "WIDEN_MARGIN", "ActuatorLimits", "Controller", "KpRule"]
+__all__ = ["LADRC", "LADRCPPC", "MIN_YIELD_LAMBDA", "WIDEN_MARGIN", "ActuatorLimits", "Controller",
+           "KpRule"]
 
 KpRule = Literal["wc2", "printed"]
 
 #: With ``widen_rho0`` the funnel starts at ρ0 = max(ρ0, |e0|/0.9): |λ(0)| ≤ 0.9.
 WIDEN_MARGIN = 0.9
+#: The smallest ``yield_lambda``: a yield restarts the funnel at ρ = |e|/yield_lambda (at most
+#: 10 × the error; 1e-12 made it 1e12° and the controller silent).
+MIN_YIELD_LAMBDA = 0.1
 
 
 @dataclass(frozen=True)
@@ -201,8 +205,9 @@ class LADRCPPC(LADRC):
                 raise ConfigurationError(f"{name} must be a number (got {getattr(self, name)!r})")
         if not 0 < self.clamp_margin < 1:
             raise ConfigurationError("clamp_margin must be in (0, 1)")
-        if not 0 < self.yield_lambda < 1 - self.clamp_margin:
-            raise ConfigurationError("yield_lambda must be in (0, 1 - clamp_margin)")
+        if not MIN_YIELD_LAMBDA <= self.yield_lambda < 1 - self.clamp_margin:
+            raise ConfigurationError(  # the yield restarts at ρ = |e|/yield_lambda
+                f"yield_lambda must be in [{MIN_YIELD_LAMBDA:g}, 1 - clamp_margin)")
         if not (math.isfinite(self.step_threshold) and self.step_threshold >= 0):
             raise ConfigurationError(f"step_threshold must be finite and >= 0 (got "
                                      f"{self.step_threshold})")

@@ -15,6 +15,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ..control.controllers import LADRCPPC as _PPC
+from ..control.controllers import MIN_YIELD_LAMBDA
 from ..plants.base import PERTURBATIONS
 from ..sim.commands import MAX_ANGLE_DEG, MAX_TIME_S, Command, Step
 from ..sim.envelope import DEFAULT_ENVELOPE
@@ -156,8 +157,9 @@ class ControllerConfig(_Model):
     yield_on_saturation: bool = Field(
         _PPC.yield_on_saturation, description="LADRC-PPC: restart the funnel while the fin "
         "saturates (not in the paper; false = the paper's law)")
-    yield_lambda: _f(gt=0, lt=0.999, doc="LADRC-PPC: |λ| above which a saturated fin makes "
-                     "the funnel yield") = _PPC.yield_lambda
+    yield_lambda: _f(MIN_YIELD_LAMBDA, lt=0.999, doc="LADRC-PPC: |λ| above which a "
+                     "saturated fin makes the funnel yield; it restarts at ρ = "
+                     "|e1|/yield_lambda (at most 10 × the error)") = _PPC.yield_lambda
     saturation_samples: Annotated[int, Field(ge=1, le=10_000, description="LADRC-PPC: "
                                              "samples of saturation before a yield")] = (
         _PPC.saturation_samples)

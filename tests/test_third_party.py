@@ -153,6 +153,11 @@ def test_the_c172_of_the_docs_flies_with_its_own_units_and_writes_only_its_files
     (["--applied", "fcs/no-such"], "c172x has no property fcs/no-such"),
     (["--applied", "fcs/a b"], "not a JSBSim property name"),
     (["--travel", "1", "-1"], "expected finite LO < HI"),
+    # the installed system's output would create a misspelt command itself (it was blamed on
+    # --applied after the whole b0 search); a tied read-only one is no input
+    (["--command", "fcs/elevator-cmd-nrom"], "c172x has no property fcs/elevator-cmd-nrom "
+                                             "(the host's wiring: --command)"),
+    (["--command", "velocities/mach"], "velocities/mach is read-only in c172x"),
 ])
 def test_stock_wiring_flags_are_checked(tmp_path, capsys, flags, says):
     """A pitch input that never moves (the c172x has no elevator-pos-norm of its own), a
@@ -259,3 +264,15 @@ def test_an_aircraft_that_needs_its_hosts_properties_is_a_clear_error(tmp_path, 
     assert "JSBSim cannot initialise this aircraft" in err
     assert "fcs/flaps-pos-deg does not exist" in err and "internal error" not in err
     assert not (out / "jsbsim").exists()
+
+
+def test_stock_does_not_replace_a_folder_it_did_not_write(tmp_path, capsys):
+    """<out>/jsbsim/aircraft/<name> that no earlier result lists (the user's own files): refused
+    without --overwrite (it was replaced silently)."""
+    mine = tmp_path / "x" / "jsbsim" / "aircraft" / "Concorde" / "mywork.txt"
+    mine.parent.mkdir(parents=True)
+    mine.write_text("mine")
+    assert main(["stock", "Concorde", "--out", str(tmp_path / "x"), "--controller", "ladrc",
+                 "--rerun", "off"]) == 2
+    assert "Concorde exists; pass --overwrite" in capsys.readouterr().err
+    assert mine.read_text() == "mine"

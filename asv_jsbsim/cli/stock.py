@@ -8,11 +8,11 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
-from ..errors import EXIT_DIVERGED, EXIT_OK, ScenarioError, UsageError
+from ..errors import EXIT_DIVERGED, EXIT_OK, OutputExistsError, ScenarioError, UsageError
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
 from ..plants.jsbsim.stock import HOSTS, HostAircraft, stock_root
-from ..plants.jsbsim.system import PROPERTY_NAME
+from ..plants.jsbsim.system import PROPERTY_NAME, check_destination
 from ..plants.vehicle import aircraft_dir
 from ..scenario.load import parse_scenario
 from ..scenario.schema import Scenario
@@ -99,6 +99,10 @@ def cmd_stock(args: argparse.Namespace) -> int:
     out_dir = args.out if args.out is not None else Path("out") / f"stock-{args.aircraft}"
     label = f"{sc.name} on {args.aircraft}"
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim stock") as out:
+        _, copy = check_destination(args.source or stock_root(), args.aircraft, out / "jsbsim")
+        if copy.exists() and not args.overwrite:  # not an earlier result's: somebody's files
+            raise OutputExistsError(f"{copy} exists; pass --overwrite to replace it or choose "
+                                    "another --out")
         tel = make_telemetry(args, out, f"stock-{args.aircraft}", enabled=sc.outputs.rerun)
         observers = (lambda name: [tel.observer(f"{args.aircraft}/{name}")]) if tel else None
         try:

@@ -170,6 +170,7 @@ class StockAircraftPlant:
         #: the outermost folder of the copy's path that the installation creates
         self._created = next((d for d in (self.dest, copy.parent, copy) if not d.exists()),
                              None)
+        self._check_wiring()
         try:
             self._install()
             self.b0, *self.identification = identify_b0(self._fresh_fdm, self.host)
@@ -196,22 +197,30 @@ class StockAircraftPlant:
                 return
 
     # -- building ---------------------------------------------------------------------------
+    def _check_wiring(self) -> None:
+        """The host's properties exist in the aircraft as shipped, the command writable: once
+        installed, the system's output would create a misspelt command property itself."""
+        fdm = _load(self.source, self.aircraft, self.dt, self.source)
+        pm, i = fdm.get_property_manager(), self.host.interface
+        for what, name in (("the measured attitude", i.measured), ("--applied", i.applied),
+                           ("--command", i.command)):
+            if pm.get_node(name) is None:
+                raise PropertyNotFoundError(f"{self.aircraft} has no property {name} (the "
+                                            f"host's wiring: {what})")
+        if not pm.get_node(i.command).get_attribute(jsbsim.Attribute.WRITE):
+            raise ConfigurationError(f"{i.command} is read-only in {self.aircraft}: --command "
+                                     "names an input the host's FCS reads (its pitch stick)")
+
     def _install(self) -> None:
         install(self.source, self.aircraft, self.dest, host=self.host.interface,
                 systems=self._systems, keep_io=False)
 
     def _fresh_fdm(self) -> jsbsim.FGFDMExec:
         fdm = _load(self.dest, self.aircraft, self.dt, self.source)
-        pm = fdm.get_property_manager()
-        i = self.host.interface
-        if pm.get_node(P.ppc) is None:
+        if fdm.get_property_manager().get_node(P.ppc) is None:
             raise JSBSimError(f"{self.aircraft}: the installed controller system was not loaded "
                               f"(see {self.dest / 'aircraft' / self.aircraft / self.aircraft}"
                               ".xml)")
-        missing = [n for n in (i.measured, i.applied, i.command) if pm.get_node(n) is None]
-        if missing:
-            raise PropertyNotFoundError(f"{self.aircraft} has no property {', '.join(missing)} "
-                                        "(the host's wiring: --command, --applied)")
         _trim(fdm, self.mach, self.altitude_ft)
         return fdm
 

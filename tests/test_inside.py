@@ -162,6 +162,26 @@ def test_events_act_at_their_sample():
     assert np.max(np.abs(np.delete(df, 499))) < 0.01
 
 
+@pytest.mark.parametrize("name", ["m0_scale", "m_alpha_scale", "m_alpha2_scale",
+                                  "m_delta_scale", "rho_scale", "jz_scale"])
+def test_an_aerodynamic_scale_event_leaves_the_flight_nominal_until_it_acts(name):
+    """An event on a scale hook of the aerodynamics: inside JSBSim, the flight before the event
+    equals the flight without it, to the bit, and the event then changes it. The event system
+    used to create the hook at 0 before the aircraft declared it (JSBSim loads the
+    aerodynamics after the systems): jz, rho and m_delta at 0 failed the trim, m0 and m_alpha
+    at 0 flew a silently different aircraft from t = 0."""
+    sc = load_scenario("case1_nominal").model_copy(update={"duration_s": 0.3})
+    opts = PlantOptions(kind="jsbsim", loop="jsbsim")
+    ref = fly(sc, "ladrc_ppc", opts)
+    ev = sc.model_validate({**sc.model_dump(), "events": [
+        {"t_s": 0.2, "set": name, "value": 0.9}]})
+    res = fly(ev, "ladrc_ppc", opts)
+    k = round(0.2 / res.h)
+    a, b = ref.channel("theta"), res.channel("theta")
+    assert np.array_equal(a[:k + 1], b[:k + 1])
+    assert not np.array_equal(a, b)
+
+
 def test_divergence_stops_the_run_with_the_python_loops_status():
     sc = load_scenario("case1_nominal")
     sc = sc.model_copy(update={"envelope": sc.envelope.model_copy(

@@ -100,6 +100,26 @@
     <!-- [paper] Delta_2 of eq. (4): external pitch disturbance as an angular acceleration -->
     <property value="0"> asv/disturbance/qdot-deg_sec2 </property>
 
+    <!-- ===== Perturbation hooks of the aerodynamics (1 = nominal) =====
+         Declared here because JSBSim loads external_reactions before the systems and the
+         aerodynamics after them: a scenario's timed events are a system writing these
+         (declared later, the system would create them at 0 first). -->
+    <property value="1.0"> asv/scale/m0 </property>
+    <property value="1.0"> asv/scale/m-alpha </property>
+    <property value="1.0"> asv/scale/m-alpha2 </property>
+    <property value="1.0"> asv/scale/m-delta </property>
+    <property value="1.0"> asv/scale/lift </property>
+    <property value="1.0"> asv/scale/drag </property>
+    <!-- air density scale: JSBSim's rho is read-only, so every aerodynamic force and moment
+         uses asv/qbar-psf = qbar * scale; same V and Mach, density scaled ("rho +5 %") -->
+    <property value="1.0"> asv/scale/rho </property>
+    <!-- pitch-inertia scale: the aerodynamic pitching moment is divided by it.  Exact for the
+         pitch channel (thrust passes through the CG); the gyroscopic coupling terms of the
+         6-DOF equations still see the unscaled Iyy. -->
+    <property value="1.0"> asv/scale/jz </property>
+    <!-- 1 = pitch damping on, 0 = eq. (2) only -->
+    <property value="1.0"> asv/ablation/pitch-damping </property>
+
     <!-- [ours] Thrust along body x through the CG (no pitching moment). The magnitude
          asv/propulsion/thrust-lbs = throttle * max thrust is computed in Systems/propulsion.xml. -->
     <force name="thrust" frame="BODY">
@@ -217,23 +237,6 @@
     <property value="-0.5">    asv/aero/clp-per-rad </property>
     <!-- yaw damping per rad, L-referenced, times r L / (2V) (same as Cmq, axisymmetric) -->
     <property value="-20.0">   asv/aero/cnr-per-rad </property>
-
-    <!-- ===== Perturbation hooks (1 = nominal) ===== -->
-    <property value="1.0"> asv/scale/m0 </property>
-    <property value="1.0"> asv/scale/m-alpha </property>
-    <property value="1.0"> asv/scale/m-alpha2 </property>
-    <property value="1.0"> asv/scale/m-delta </property>
-    <property value="1.0"> asv/scale/lift </property>
-    <property value="1.0"> asv/scale/drag </property>
-    <!-- air density scale: JSBSim's rho is read-only, so every aerodynamic force and moment
-         uses asv/qbar-psf = qbar * scale; same V and Mach, density scaled ("rho +5 %") -->
-    <property value="1.0"> asv/scale/rho </property>
-    <!-- pitch-inertia scale: the aerodynamic pitching moment is divided by it.  Exact for the
-         pitch channel (thrust passes through the CG); the gyroscopic coupling terms of the
-         6-DOF equations still see the unscaled Iyy. -->
-    <property value="1.0"> asv/scale/jz </property>
-    <!-- 1 = pitch damping on, 0 = eq. (2) only -->
-    <property value="1.0"> asv/ablation/pitch-damping </property>
 
     <!-- ===== Top-level helper functions: evaluated first, NOT summed into any axis ===== -->
     <function name="asv/qbar-psf">

@@ -276,3 +276,39 @@ def test_stock_does_not_replace_a_folder_it_did_not_write(tmp_path, capsys):
                  "--rerun", "off"]) == 2
     assert "Concorde exists; pass --overwrite" in capsys.readouterr().err
     assert mine.read_text() == "mine"
+
+
+def test_a_relative_source_root_finds_its_engines(tmp_path, monkeypatch, capsys):
+    """--source W (relative, as the README's drop-in guide writes it): JSBSim resolves the
+    engine path against the copy's root, so the Concorde lost its engines."""
+    import shutil
+
+    w = tmp_path / "W"
+    shutil.copytree(stock_root() / "aircraft" / "Concorde", w / "aircraft" / "Concorde")
+    for sub in ("engine", "systems"):
+        shutil.copytree(stock_root() / sub, w / sub)
+    monkeypatch.chdir(tmp_path)
+    assert main(["stock", "Concorde", "--source", "W", "--controller", "ladrc", "--out", "o",
+                 "--rerun", "off"]) == 0, capsys.readouterr().err
+
+
+def test_aircraft_files_keep_their_encoding_and_bad_ones_are_named(tmp_path):
+    """An ISO-8859-1 aircraft file (accented authors in old models) is edited in its own
+    encoding (it was read as UTF-8: an internal error); a malformed file or one of another
+    format is refused naming the file and the reason."""
+    from asv_jsbsim.errors import JSBSimError
+    from asv_jsbsim.plants.jsbsim.system import check_aircraft_file, include_systems
+
+    f = tmp_path / "lat.xml"
+    f.write_bytes(b'<?xml version="1.0" encoding="ISO-8859-1"?>\n<fdm_config name="x">'
+                  b"<!-- Jos\xe9 --><system file=\"a\"/></fdm_config>\n")
+    check_aircraft_file(f)
+    include_systems(f, ["ladrc_ppc"], before=None)
+    assert f.read_bytes().count(b"Jos\xe9") == 1
+    assert b'<system file="ladrc_ppc"/>\n  <system file="a"/>' in f.read_bytes()
+    for text, says in ((b'<fdm_config name="x"><metrics>', "not well-formed XML"),
+                       (b"\x96\x00\xff garbage", "not well-formed XML"),
+                       (b"<FDM_CONFIG/>", "its root element is <FDM_CONFIG>")):
+        f.write_bytes(text)
+        with pytest.raises(JSBSimError, match=says):
+            check_aircraft_file(f)

@@ -152,7 +152,7 @@ class StockAircraftPlant:
                  h: float = 1e-3, dt: float | None = None, host: HostAircraft | None = None,
                  source: Path | None = None) -> None:
         self.aircraft, self.dest = aircraft, Path(dest)
-        self.source = Path(source) if source is not None else stock_root()
+        self.source = Path(source).resolve() if source is not None else stock_root()
         self.host = host or HOSTS.get(aircraft, HostAircraft())
         self.mach, self.altitude_ft = float(mach), float(altitude_ft)
         self.h, self.dt = float(h), float(dt or h)

@@ -13,13 +13,14 @@ import hashlib
 import re
 import shutil
 import tempfile
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 from ...errors import ConfigurationError, JSBSimError
-from ...files import replace_folder, write_text
+from ...files import atomic_path, replace_folder, write_text
 from ..vehicle import aircraft_dir
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "SCENARIO_SYSTEM",
     "HostInterface",
     "P",
+    "check_aircraft_file",
     "check_destination",
     "include_systems",
     "install",
@@ -142,11 +144,42 @@ def _masked(text: str) -> str:
     return _COMMENT.sub(lambda m: " " * len(m.group()), text)
 
 
+def _read(path: Path) -> tuple[str, str]:
+    """(text, encoding) of an XML file, in the encoding its declaration names (UTF-8 if none)."""
+    data = path.read_bytes()
+    m = re.match(rb"<\?xml[^>]*encoding=[\"']([A-Za-z0-9._-]+)", data)
+    enc = m.group(1).decode() if m else "utf-8"
+    try:
+        return data.decode(enc), enc
+    except (LookupError, UnicodeDecodeError):
+        raise JSBSimError(f"{path.name}: not {enc} text, as XML without an encoding "
+                          "declaration must be") from None
+
+
+def _write(path: Path, text: str, enc: str) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(text.encode(enc))
+
+
+def check_aircraft_file(path: Path) -> None:
+    """Refuse what JSBSim could not load as an aircraft: an unreadable or malformed XML file,
+    or one whose root element is not ``<fdm_config>`` (naming the file)."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as err:
+        raise JSBSimError(f"{path}: not well-formed XML ({err})") from None
+    except OSError as err:
+        raise JSBSimError(f"{path}: {err.strerror}") from None
+    if root.tag != "fdm_config":
+        raise JSBSimError(f"{path}: not a JSBSim aircraft file of this format (its root "
+                          f"element is <{root.tag}>, not <fdm_config>)")
+
+
 def include_systems(main_xml: Path, names: list[str], *, before: str | None) -> None:
     """Include ``<system file=NAME/>`` for each name, before the element matching ``before``
     (a regex) or, if None, before the first ``<system``/``<autopilot``/``<flight_control``
     (outside comments), else before ``</fdm_config>``."""
-    text = main_xml.read_text(encoding="utf-8")
+    text, enc = _read(main_xml)
     masked = _masked(text)
     pattern = before or r"<(system|autopilot|flight_control)\b"
     match = re.search(pattern, masked) or re.search(r"</fdm_config\s*>", masked)
@@ -154,7 +187,7 @@ def include_systems(main_xml: Path, names: list[str], *, before: str | None) -> 
         raise JSBSimError(f"{main_xml.name}: no <fdm_config> element (not a JSBSim aircraft "
                           "file of this format)")
     lines = "".join(f'<system file="{n}"/>\n  ' for n in names)
-    write_text(main_xml, text[: match.start()] + lines + text[match.start():])
+    _write(main_xml, text[: match.start()] + lines + text[match.start():], enc)
 
 
 _TAG = re.compile(r"<(/?)([A-Za-z_][\w.:-]*)[^>]*?(/?)>")
@@ -187,13 +220,13 @@ def remove_network_io(main_xml: Path) -> list[str]:
     ``<fdm_config>``, outside comments): a JSBSim input opens a listening socket whose ``set``
     commands would change the flight being scored, an output sends or writes data nobody asked
     for. The opening tags removed."""
-    text = main_xml.read_text(encoding="utf-8")
+    text, enc = _read(main_xml)
     spans = _top_level(_masked(text), ("input", "output"))
     removed = [text[a:b].split(">", 1)[0] + ">" for a, b in spans]
     for a, b in reversed(spans):
         text = text[:a] + text[b:]
     if spans:
-        write_text(main_xml, text)
+        _write(main_xml, text, enc)
     return removed
 
 
@@ -222,6 +255,7 @@ def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterfa
     that is the source, or inside it, or holds it, is refused; the copy is built beside the
     destination and replaces an earlier one only when complete."""
     src, dest = check_destination(src_root, aircraft, dest_root)
+    check_aircraft_file(src / f"{aircraft}.xml")
 
     def edit(copy: Path) -> None:
         (copy / "Systems").mkdir(exist_ok=True)

@@ -44,7 +44,8 @@ def test_stock_aircraft_hold_the_step_inside_the_funnel(flights, aircraft):
     m = res.metrics.to_dict()
     assert m["max_e_over_rho"] < 1.0 and m["funnel_violation_samples"] == 0
     theta = res.channel("theta")
-    assert abs(theta[-1] - 1.0) < 2e-3  # on the 1° command at the end (measured: 1e-4)
+    # on the 1° command at the end (measured: ~1e-4; the 787-8 1.5e-3, still converging)
+    assert abs(theta[-1] - 1.0) < 2e-3
 
 
 def test_the_hosts_files_are_untouched(flights):

@@ -27,7 +27,8 @@ __all__ = ["STOCK_CASES", "STOCK_MACH_FACTORS", "fly_stock", "stock_envelope"]
 #: The stock aircraft and flight conditions of the docs and tests (JSBSim's trim works there).
 STOCK_CASES = {"Concorde": {"mach": 2.0, "altitude_ft": 55_000.0},
                "f16": {"mach": 0.9, "altitude_ft": 30_000.0},
-               "737": {"mach": 0.78, "altitude_ft": 35_000.0}}
+               "737": {"mach": 0.78, "altitude_ft": 35_000.0},
+               "787-8": {"mach": 0.85, "altitude_ft": 35_000.0}}
 
 
 #: A stock aircraft's Mach range, as factors of its trim Mach, where the scenario leaves

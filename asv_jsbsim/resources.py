@@ -12,13 +12,15 @@ source tree; a user's own JSBSim root overrides the aircraft.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.resources
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["ROOT_ENV", "default_jsbsim_root", "jsbsim_root", "scenario_dir", "source_tree",
-           "validation_dir"]
+__all__ = ["ROOT_ENV", "default_jsbsim_root", "jsbsim_root", "scenario_dir", "shipped_aircraft",
+           "source_tree", "validation_dir"]
 
 #: Environment variable naming a JSBSim root (a folder containing ``aircraft/<name>/``).
 ROOT_ENV = "ASV_JSBSIM_ROOT"
@@ -51,6 +53,18 @@ def default_jsbsim_root() -> Path:
 def jsbsim_root() -> Path:
     """``$ASV_JSBSIM_ROOT`` if set, else :func:`default_jsbsim_root` (absolute)."""
     return _absolute(os.environ.get(ROOT_ENV, "").strip(), os.getcwd())
+
+
+@contextlib.contextmanager
+def shipped_aircraft() -> Iterator[Path]:
+    """Within the block, :func:`jsbsim_root` is the shipped aircraft's root whatever
+    ``$ASV_JSBSIM_ROOT`` says (restored after)."""
+    saved = os.environ.pop(ROOT_ENV, None)
+    try:
+        yield jsbsim_root()
+    finally:
+        if saved is not None:
+            os.environ[ROOT_ENV] = saved
 
 
 @functools.lru_cache(maxsize=8)

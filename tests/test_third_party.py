@@ -313,3 +313,27 @@ def test_aircraft_files_keep_their_encoding_and_bad_ones_are_named(tmp_path):
         f.write_bytes(text)
         with pytest.raises(JSBSimError, match=says):
             check_aircraft_file(f)
+
+
+def test_stock_flies_with_a_users_aircraft_root_that_lacks_the_asv(tmp_path, monkeypatch,
+                                                                   capsys):
+    """--aircraft-root / $ASV_JSBSIM_ROOT name the user's own ASV: a root without it refused
+    every stock flight (the scenario's plant.aircraft and the controller's system file were
+    looked up there). The scenario falls back to the shipped ASV, the system file is the
+    tool's, and a stock name missing from --source says stock does not look in that root."""
+    import os
+
+    from asv_jsbsim.resources import ROOT_ENV
+
+    root = tmp_path / "mine"
+    (root / "aircraft").mkdir(parents=True)
+    monkeypatch.setenv(ROOT_ENV, str(tmp_path))  # undone after (--aircraft-root sets it)
+    assert main(["stock", "Concorde", "--aircraft-root", str(root), "--controller", "ladrc",
+                 "--out", str(tmp_path / "o"), "--rerun", "off"]) == 0, capsys.readouterr().err
+    assert os.environ[ROOT_ENV] == str(root.resolve())  # the fallback restores it
+    assert (tmp_path / "o" / "timeseries_ladrc.csv").is_file()
+    assert main(["stock", "myplane", "--aircraft-root", str(root), "--out",
+                 str(tmp_path / "p")]) == 2
+    err = capsys.readouterr().err
+    assert "'myplane' not found" in err and "not from --aircraft-root" in err
+    assert not (tmp_path / "p").exists()

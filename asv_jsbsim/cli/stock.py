@@ -5,15 +5,24 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 
-from ..errors import EXIT_DIVERGED, EXIT_OK, OutputExistsError, ScenarioError, UsageError
+from ..errors import (
+    EXIT_DIVERGED,
+    EXIT_OK,
+    OutputExistsError,
+    ScenarioError,
+    UsageError,
+    VehicleDataError,
+)
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
 from ..plants.jsbsim.stock import HOSTS, HostAircraft, stock_root
 from ..plants.jsbsim.system import PROPERTY_NAME, check_destination
 from ..plants.vehicle import aircraft_dir
+from ..resources import ROOT_ENV, shipped_aircraft
 from ..scenario.load import parse_scenario
 from ..scenario.schema import Scenario
 from ..studies.third_party import STOCK_CASES, fly_stock
@@ -63,7 +72,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--loop", choices=["jsbsim", "python"], default="jsbsim",
                    help="where the loop runs (default jsbsim)")
     p.add_argument("--source", type=Path, default=None, metavar="ROOT",
-                   help="JSBSim root holding the aircraft (default: the jsbsim wheel's)")
+                   help="JSBSim root holding the aircraft (default: the jsbsim wheel's; "
+                        "--aircraft-root names your own ASV, not this)")
     w = p.add_argument_group("wiring into the host (defaults: the tested aircraft's)")
     w.add_argument("--command", dest="host_command", metavar="PROP", default=None,
                    help="the host property u is written to (added to its pitch path: the "
@@ -80,8 +90,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_stock(args: argparse.Namespace) -> int:
-    sc, names = scenario_and_controllers(args.scenario, args.controller)
-    aircraft_dir(args.aircraft, args.source or stock_root())  # an unknown name first
+    sc, names = _scenario(args)
+    _known_aircraft(args)  # an unknown name first
     known = STOCK_CASES.get(args.aircraft, {})
     mach = args.mach if args.mach is not None else known.get("mach")
     alt = args.altitude_ft if args.altitude_ft is not None else known.get("altitude_ft")
@@ -134,6 +144,33 @@ def cmd_stock(args: argparse.Namespace) -> int:
     print("\n" + written_summary(out, [out / f for f in written])
           + " (and the installed copy in jsbsim/)")
     return EXIT_OK if all(r.ok for r in res.results.values()) else EXIT_DIVERGED
+
+
+def _scenario(args: argparse.Namespace) -> tuple[Scenario, list[str]]:
+    """The scenario and its controllers. Its plant section is the ASV's and is not flown on a
+    stock aircraft: if the scenario's aircraft is missing from the user's aircraft root
+    (--aircraft-root, $ASV_JSBSIM_ROOT), it is checked against the shipped ASV instead."""
+    try:
+        return scenario_and_controllers(args.scenario, args.controller)
+    except ScenarioError as err:
+        if not os.environ.get(ROOT_ENV) or not any(
+                p.startswith("plant.aircraft:") for p in err.problems):
+            raise
+    with shipped_aircraft():
+        return scenario_and_controllers(args.scenario, args.controller)
+
+
+def _known_aircraft(args: argparse.Namespace) -> None:
+    """Refuse an aircraft the source root lacks (naming --source if the user gave an aircraft
+    root: stock does not look there)."""
+    try:
+        aircraft_dir(args.aircraft, args.source or stock_root())
+    except VehicleDataError as err:
+        if args.source is None and os.environ.get(ROOT_ENV):
+            raise VehicleDataError(f"{err}; stock aircraft come from --source ROOT (default "
+                                   "the jsbsim wheel's), not from --aircraft-root or "
+                                   f"${ROOT_ENV}") from None
+        raise
 
 
 def _host(args: argparse.Namespace) -> HostAircraft | None:

@@ -21,6 +21,7 @@ from typing import ClassVar
 
 from ...errors import ConfigurationError, JSBSimError
 from ...files import atomic_path, replace_folder, write_text
+from ...resources import default_jsbsim_root
 from ..vehicle import aircraft_dir
 
 __all__ = [
@@ -123,9 +124,11 @@ PROPERTY_NAME = re.compile(r"^[A-Za-z0-9_./\[\]-]+$")
 
 
 def system_text(name: str, host: HostInterface = ASV_HOST, *, source: Path | None = None) -> str:
-    """The text of system file ``name`` (``ladrc_ppc`` or ``ladrc_metrics``) with the host
-    interface names replaced by ``host``'s."""
-    folder = Path(source) if source is not None else aircraft_dir("asv") / "Systems"
+    """The text of system file ``name`` (``ladrc_ppc`` or ``ladrc_metrics``) of folder
+    ``source`` (default: the shipped ASV's ``Systems/``, whatever the user's aircraft root) with
+    the host interface names replaced by ``host``'s."""
+    folder = (Path(source) if source is not None
+              else aircraft_dir("asv", default_jsbsim_root()) / "Systems")
     text = (folder / f"{name}.xml").read_text(encoding="utf-8")
     for field in ("measured", "applied", "command"):
         old, new = getattr(ASV_HOST, field), getattr(host, field)

@@ -8,10 +8,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import jsbsim
-
-from ..errors import ConfigurationError, JSBSimError
-from ..plants.jsbsim.stock import HostAircraft, StockAircraftPlant
+from ..errors import ConfigurationError
+from ..plants.jsbsim.stock import HostAircraft, StockAircraftPlant, jsbsim_failures
 from ..scenario.build import (
     PlantOptions,
     ScenarioResult,
@@ -61,12 +59,10 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
     if sc.perturbations or sc.events:
         raise ConfigurationError(f"scenario {sc.name!r}: perturbations and events act on the "
                                  "ASV's hooks; a stock aircraft has none")
-    try:
+    with jsbsim_failures(aircraft):  # its files may fail while b0 is identified
         plant = StockAircraftPlant(aircraft, root, mach=mach, altitude_ft=altitude_ft,
                                    h=sc.sample_period_s, dt=jsbsim_dt_s, host=host,
                                    source=source)
-    except jsbsim.BaseError as exc:  # its files failed while b0 was identified
-        raise _failed(aircraft, exc) from None
     options = PlantOptions(kind="jsbsim", loop=loop, plant=plant)
     out = {}
     try:
@@ -76,17 +72,11 @@ def fly_stock(sc: Scenario, aircraft: str, root: Path, *, mach: float, altitude_
                 f"{aircraft} trimmed at Mach {mach:g}, {altitude_ft:g} ft starts outside the "
                 f"flight envelope ({why}); choose another condition or widen [envelope] in "
                 "the scenario (--scenario FILE)")
-        for name in controller_names(sc, controllers):
-            obs = observers(name) if observers else ()
-            out[name] = build_flight(sc, name, options).run(record=record, observers=obs)
-    except jsbsim.BaseError as exc:  # the aircraft's files failed in flight
-        plant.discard()
-        raise _failed(aircraft, exc) from None
+        with jsbsim_failures(aircraft):  # or in flight
+            for name in controller_names(sc, controllers):
+                obs = observers(name) if observers else ()
+                out[name] = build_flight(sc, name, options).run(record=record, observers=obs)
     except BaseException:
         plant.discard()
         raise
     return ScenarioResult(sc, f"{aircraft} (JSBSim)", out, u_unit=plant.host.interface.command)
-
-
-def _failed(aircraft: str, exc: BaseException) -> JSBSimError:
-    return JSBSimError(f"JSBSim failed flying {aircraft}: {' '.join(str(exc).split())}")

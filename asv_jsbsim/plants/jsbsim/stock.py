@@ -10,8 +10,9 @@ the controller "does not need the knowledge of the flight dynamic model".
 
 from __future__ import annotations
 
+import contextlib
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +32,8 @@ from ..base import Sample
 from .fdm import load_aircraft
 from .system import HostInterface, P, check_destination, install
 
-__all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "stock_root"]
+__all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "jsbsim_failures",
+           "stock_root"]
 
 
 def stock_root() -> Path:
@@ -102,6 +104,16 @@ def _trim(fdm: jsbsim.FGFDMExec, mach: float, altitude_ft: float) -> None:
         raise JSBSimError(f"JSBSim cannot initialise this aircraft: {_one_line(exc)} (an "
                           "aircraft that expects its host to define properties, e.g. "
                           "FlightGear's, does not fly in plain JSBSim)") from None
+
+
+@contextlib.contextmanager
+def jsbsim_failures(aircraft: str) -> Iterator[None]:
+    """Within the block, an error JSBSim raises from ``aircraft``'s files (while b0 is
+    identified or in flight) becomes a :class:`~asv_jsbsim.errors.JSBSimError` saying so."""
+    try:
+        yield
+    except jsbsim.BaseError as exc:
+        raise JSBSimError(f"JSBSim failed flying {aircraft}: {_one_line(exc)}") from None
 
 
 def _one_line(exc: BaseException) -> str:

@@ -337,3 +337,19 @@ def test_stock_flies_with_a_users_aircraft_root_that_lacks_the_asv(tmp_path, mon
     err = capsys.readouterr().err
     assert "'myplane' not found" in err and "not from --aircraft-root" in err
     assert not (tmp_path / "p").exists()
+
+
+def test_an_aircraft_that_already_holds_the_controller_is_refused(tmp_path, capsys):
+    """The ASV (or an export's copy) already includes the controller: installed twice, JSBSim
+    kept the first definitions and printed ~445 warnings, the recorded error stuck at the
+    command while the aircraft pitched away, and the table said status ok, exit 0."""
+    from asv_jsbsim.resources import default_jsbsim_root
+
+    rc = main(["stock", "asv", "--source", str(default_jsbsim_root()), "--mach", "3",
+               "--altitude-ft", "39370", "--out", str(tmp_path / "o"), "--rerun", "off",
+               "--command", "fcs/elevator-cmd-deg", "--applied", "fcs/elevator-pos-deg",
+               "--travel", "-20", "20"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "already includes the controller system (ladrc_ppc)" in err
+    assert not (tmp_path / "o").exists()

@@ -37,6 +37,7 @@ __all__ = [
     "load_aircraft",
     "quiet",
     "set_cruise_ic",
+    "share_root_folders",
     "trim",
 ]
 
@@ -200,6 +201,23 @@ def load_aircraft(fdm: jsbsim.FGFDMExec, name: str) -> None:
         fdm.set_output_filename(n, os.devnull)  # False for a socket output: left as it is
 
 
+#: A JSBSim root's folders every aircraft of it may name (``<engine file=...>``, systems).
+SHARED_FOLDERS = ("engine", "systems")
+
+
+def share_root_folders(src_root: Path, dest_root: Path) -> None:
+    """Give ``dest_root`` (a root holding a copy of an aircraft) the engine and systems folders
+    of ``src_root`` (links, else copies): an aircraft may take its engines from there."""
+    for name in SHARED_FOLDERS:
+        src, dest = Path(src_root).resolve() / name, Path(dest_root) / name
+        if not src.is_dir() or dest.exists():
+            continue
+        try:
+            dest.symlink_to(src, target_is_directory=True)
+        except OSError:  # no symbolic links here (e.g. Windows without the privilege)
+            shutil.copytree(src, dest)
+
+
 def create_fdm(
     dt: float = 1e-3,
     *,
@@ -228,6 +246,7 @@ def create_fdm(
         return fdm
     with tempfile.TemporaryDirectory(prefix="asv-flat-") as tmp:
         shutil.copytree(folder, Path(tmp) / "aircraft" / name)
+        share_root_folders(root, Path(tmp))
         xml = Path(tmp) / "aircraft" / name / f"{name}.xml"
         text = xml.read_text()
         if "<planet" in text:

@@ -23,6 +23,7 @@ from ...errors import ConfigurationError, JSBSimError
 from ...files import atomic_path, replace_folder, write_text
 from ...resources import default_jsbsim_root
 from ..vehicle import aircraft_dir
+from .fdm import share_root_folders
 
 __all__ = [
     "ASV_HOST",
@@ -178,6 +179,20 @@ def check_aircraft_file(path: Path) -> None:
                           f"element is <{root.tag}>, not <fdm_config>)")
 
 
+def _refuse_installed(main_xml: Path) -> None:
+    """Refuse an aircraft that already includes the controller (the ASV, an export's copy):
+    installed twice, JSBSim would keep the first definitions and the second copy's outputs
+    would fight them."""
+    masked = _masked(_read(main_xml)[0])
+    names = f"{CONTROLLER_SYSTEM}|{METRICS_SYSTEM}"
+    found = re.search(rf"""<system\b[^>]*\bfile\s*=\s*["']({names})(\.xml)?["']""", masked)
+    if found:
+        raise ConfigurationError(
+            f"{main_xml} already includes the controller system ({found.group(1)}): it flies "
+            "with it as it is (the ASV: asv-jsbsim run; an export's copy: its script); give an "
+            "aircraft without it")
+
+
 def include_systems(main_xml: Path, names: list[str], *, before: str | None) -> None:
     """Include ``<system file=NAME/>`` for each name, before the element matching ``before``
     (a regex) or, if None, before the first ``<system``/``<autopilot``/``<flight_control``
@@ -259,6 +274,7 @@ def install(src_root: Path, aircraft: str, dest_root: Path, *, host: HostInterfa
     destination and replaces an earlier one only when complete."""
     src, dest = check_destination(src_root, aircraft, dest_root)
     check_aircraft_file(src / f"{aircraft}.xml")
+    _refuse_installed(src / f"{aircraft}.xml")
 
     def edit(copy: Path) -> None:
         (copy / "Systems").mkdir(exist_ok=True)
@@ -301,6 +317,7 @@ def scenario_root(src_root: Path, aircraft: str, systems: Mapping[str, str], *,
     root = Path(_TMP[0].name) / key
     dest = root / "aircraft" / aircraft
     shutil.copytree(src, dest)
+    share_root_folders(src_root, root)
     for name, text in systems.items():
         write_text(dest / "Systems" / f"{name}.xml", text)
     main = dest / f"{aircraft}.xml"

@@ -193,3 +193,26 @@ def test_vehicle_is_read_again_when_a_file_changes(tmp_path):
     xml.write_text(text.replace(old.group(0), old.group(0).replace(old.group(1), "8000.0 ")))
     m1 = load_vehicle(root=tmp_path).mass_kg
     assert m1 != m0 and m1 == pytest.approx(8000.0 * (m0 / float(old.group(1))))
+
+
+@pytest.mark.jsbsim
+def test_a_misspelt_property_read_is_named_and_does_not_abort_the_process(tmp_path):
+    """A function reading a property nothing defines (m-alpha-per-dg): JSBSim raised at run_ic,
+    then aborted the whole process when the FDM was freed (exit 134, "terminate called"; a
+    Monte Carlo lost its pool). Now exit 2 naming the property and where it is read."""
+    xml = _copy(tmp_path)
+    text = xml.read_text()
+    ref = "<property> asv/aero/m-alpha-per-deg </property> <property> asv/scale/m-alpha"
+    assert text.count(ref) == 1
+    xml.write_text(text.replace(ref, ref.replace("per-deg", "per-dg")))
+    line = 1 + xml.read_text()[:xml.read_text().index("per-dg")].count("\n")
+    for loop in ("python", "jsbsim"):
+        proc = subprocess.run(
+            [sys.executable, "-m", "asv_jsbsim", "-q", "--aircraft-root", str(tmp_path), "run",
+             "case1_nominal", "--plant", "jsbsim", "--loop", loop, "--rerun", "off",
+             "--out", str(tmp_path / f"o-{loop}")],
+            capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 2, proc.stderr
+        assert (f"asv/aero/m-alpha-per-dg does not exist (read at {xml}:{line}); nothing "
+                "defines it") in proc.stderr
+        assert "terminate called" not in proc.stderr and "internal error" not in proc.stderr

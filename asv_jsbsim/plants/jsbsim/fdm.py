@@ -36,6 +36,7 @@ __all__ = [
     "linearise",
     "load_aircraft",
     "quiet",
+    "run_ic",
     "set_cruise_ic",
     "share_root_folders",
     "trim",
@@ -297,8 +298,53 @@ def set_cruise_ic(
     ic["ic/gamma-deg"] = point.gamma_deg
     for rate in ("ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec"):
         ic[rate] = 0.0
-    if not fdm.run_ic():
-        raise JSBSimError("JSBSim run_ic() failed")
+    run_ic(fdm)
+
+
+_MISSING = re.compile(r"The property (\S+) does not exist")
+
+
+def run_ic(fdm: jsbsim.FGFDMExec) -> None:
+    """``fdm.run_ic()`` with JSBSim's failures as :class:`~asv_jsbsim.errors.JSBSimError`. A
+    property the aircraft's functions read but nothing defines (a misspelt name; one only
+    FlightGear defines) is named with where it is read; the missing nodes are created first:
+    JSBSim would otherwise abort the whole process when the FDM is freed."""
+    missing: list[str] = []
+    for _ in range(64):
+        try:
+            ok = fdm.run_ic()
+        except jsbsim.BaseError as exc:
+            found = _MISSING.search(str(exc))
+            if found is None or found.group(1) in missing:
+                raise JSBSimError("JSBSim cannot initialise this aircraft: "
+                                  + " ".join(str(exc).split())) from None
+            missing.append(found.group(1))
+            fdm.get_property_manager().get_node(found.group(1), True)
+            continue
+        if not missing and not ok:
+            raise JSBSimError("JSBSim run_ic() failed")
+        break
+    if missing:
+        where = _read_at(Path(fdm.get_root_dir()) / "aircraft", missing[0])
+        raise JSBSimError(
+            f"JSBSim cannot initialise this aircraft: {', '.join(missing)} "
+            f"{'does' if len(missing) == 1 else 'do'} not exist{where}; nothing defines "
+            f"{'it' if len(missing) == 1 else 'them'} (a misspelt property name, or one the "
+            "aircraft's host defines, e.g. FlightGear)")
+
+
+def _read_at(folder: Path, name: str) -> str:
+    """' (read at FILE:LINE)' for the first aircraft file line naming property ``name``."""
+    word = re.compile(rf"(?<![\w/.\[\]-]){re.escape(name)}(?![\w/.\[\]-])")
+    for path in sorted(folder.rglob("*.xml")):
+        try:
+            lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+        except OSError:
+            continue
+        for n, line in enumerate(lines, 1):
+            if word.search(line):
+                return f" (read at {path}:{n})"
+    return ""
 
 
 # --------------------------------------------------------------------------------------------

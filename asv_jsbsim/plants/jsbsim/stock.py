@@ -29,7 +29,7 @@ from ...errors import (
 )
 from ...units import DEG, FT
 from ..base import Sample
-from .fdm import load_aircraft
+from .fdm import load_aircraft, run_ic
 from .system import HostInterface, P, check_destination, install
 
 __all__ = ["HOSTS", "HostAircraft", "StockAircraftPlant", "identify_b0", "jsbsim_failures",
@@ -93,17 +93,14 @@ def _trim(fdm: jsbsim.FGFDMExec, mach: float, altitude_ft: float) -> None:
     fdm["ic/gamma-deg"] = 0.0
     fdm["ic/psi-true-deg"] = 0.0
     fdm["propulsion/set-running"] = -1  # every engine running
+    run_ic(fdm)  # a FlightGear property the aircraft reads: a clear error
     try:
-        if not fdm.run_ic():
-            raise JSBSimError("JSBSim run_ic() failed")
         fdm.do_trim(int(jsbsim.TrimMode.LONGITUDINAL))
     except jsbsim.TrimFailureError as exc:
         raise TrimError(f"JSBSim's longitudinal trim failed at Mach {mach}, {altitude_ft} ft: "
                         f"{exc}") from exc
-    except jsbsim.BaseError as exc:  # e.g. a property only FlightGear defines
-        raise JSBSimError(f"JSBSim cannot initialise this aircraft: {_one_line(exc)} (an "
-                          "aircraft that expects its host to define properties, e.g. "
-                          "FlightGear's, does not fly in plain JSBSim)") from None
+    except jsbsim.BaseError as exc:
+        raise JSBSimError(f"JSBSim cannot trim this aircraft: {_one_line(exc)}") from None
 
 
 @contextlib.contextmanager

@@ -28,6 +28,17 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
     for k in ("ct_s", "av_deg", "sd_deg", "acc_deg2_s", "acc_rad2_s"):
         assert k in m["ladrc_ppc"]
     assert "provenance" in m and m["provenance"]["versions"]["jsbsim"]
+    import hashlib
+
+    from asv_jsbsim.plants.vehicle import aircraft_dir
+
+    folder = aircraft_dir("asv")  # the digest, recomputed here from the files themselves
+    h = hashlib.sha256()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(f.relative_to(folder).as_posix().encode() + b"\0"
+                 + hashlib.sha256(f.read_bytes()).digest())
+    assert m["provenance"]["aircraft"] == {"name": "asv", "folder": str(folder),
+                                           "sha256": h.hexdigest()}
     cols = ("t_s", "command_deg", "theta_deg", "alpha_deg", "q_deg_s", "u_cmd_deg",
             "u_applied_deg", "z1_deg", "z2_deg_s", "z3_deg_s2", "f_true_deg_s2", "rho_deg")
     pd = pytest.importorskip("pandas")

@@ -225,6 +225,34 @@ def test_resume_refuses_results_of_another_study(tmp_path: Path):
         run_study(sc, tmp_path, resume=True)
 
 
+def test_resume_refuses_runs_flown_with_other_aircraft_data(tmp_path: Path, monkeypatch):
+    """2 runs on an aircraft root whose ASV has another m_alpha, resumed to 4 on the shipped
+    one: the file mixed both aircraft in one summary, exit 0. The header records the
+    aircraft's file digest and the resume is refused naming it."""
+    import re
+    import shutil
+
+    from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
+
+    root = tmp_path / "root"
+    shutil.copytree(jsbsim_root() / "aircraft" / "asv", root / "aircraft" / "asv")
+    xml = root / "aircraft" / "asv" / "asv.xml"
+    text, k = re.subn(r"(<property value=\")[^\"]+(\">\s*asv/aero/m-alpha-per-deg)", r"\g<1>-0.036\2",
+                      xml.read_text())
+    assert k == 1
+    xml.write_text(text)
+    sc = make_scenario(runs=4)
+    monkeypatch.setenv(ROOT_ENV, str(root))
+    first = run_study(sc, tmp_path / "o", runs=2)
+    monkeypatch.delenv(ROOT_ENV)
+    with pytest.raises(StudyError, match="aircraft: its files differ"):
+        run_study(sc, tmp_path / "o", runs=4, resume=True)
+    monkeypatch.setenv(ROOT_ENV, str(root))  # the same data again: resumed
+    assert run_study(sc, tmp_path / "o", runs=4, resume=True).executed == 2 * len(sc.controllers)
+    monkeypatch.delenv(ROOT_ENV)  # the edit matters: the shipped aircraft flies other numbers
+    assert first.rows[0]["metrics"] != run_study(sc, tmp_path / "s", runs=2).rows[0]["metrics"]
+
+
 # -- failures are recorded, not dropped ---------------------------------------------------------
 def test_funnel_errors_are_recorded_per_run_and_counted(tmp_path: Path):
     # the step of 1°·command_scale starts outside ρ0 = 1.5° for command_scale ≥ 1.5

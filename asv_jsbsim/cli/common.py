@@ -38,14 +38,15 @@ GLOBAL_FLAGS.add_argument("--aircraft-root", type=Path, default=argparse.SUPPRES
 
 def use_aircraft_root(root: Path | None) -> None:
     """Make ``root`` the JSBSim root of this process and of the worker processes it starts."""
-    from ..resources import ROOT_ENV
+    from ..resources import ROOT_ENV, jsbsim_root
 
-    if root is None:
-        return
-    if not (root / "aircraft").is_dir():
-        raise UsageError(f"--aircraft-root {root}: no aircraft/ folder in it (a JSBSim root "
-                         "holds aircraft/<name>/<name>.xml)")
-    os.environ[ROOT_ENV] = str(root.resolve())
+    if root is not None:
+        if not (root / "aircraft").is_dir():
+            raise UsageError(f"--aircraft-root {root}: no aircraft/ folder in it (a JSBSim root "
+                             "holds aircraft/<name>/<name>.xml)")
+        os.environ[ROOT_ENV] = str(root.resolve())
+    if os.environ.get(ROOT_ENV, "").strip():  # a forgotten variable changes every result
+        log.info(f"aircraft from {jsbsim_root()} (--aircraft-root or ${ROOT_ENV})")
 
 
 def add_telemetry_flags(p: argparse.ArgumentParser) -> None:

@@ -10,6 +10,7 @@ from ..errors import EXIT_DIVERGED, EXIT_OK
 from ..files import output_folder, write_json
 from ..output.figures import plot_comparison
 from ..output.timeseries import write_timeseries
+from ..plants.vehicle import aircraft_record
 from ..provenance import provenance
 from ..scenario.build import PLANTS, run_scenario
 from ..scenario.load import scenario_sha256
@@ -69,7 +70,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         rrd = tel.close() if tel else None
         written = [out / "metrics.json"]
         write_json(written[0], {"scenario": sc.name, "plant": plant, **res.metrics(),
-                                "provenance": provenance(scenario_sha256=scenario_sha256(sc))})
+                                "provenance": provenance(scenario_sha256=scenario_sha256(sc),
+                                                         aircraft=aircraft_record(
+                                                             sc.plant.aircraft))})
         fmt = timeseries_format(args, sc.outputs.timeseries)
         if fmt != "off":
             written += write_timeseries(res.results, out, fmt)

@@ -9,6 +9,7 @@ holds a second copy of a vehicle number.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 import os
 import re
@@ -27,6 +28,7 @@ __all__ = [
     "ResetPoint",
     "Vehicle",
     "aircraft_dir",
+    "aircraft_record",
     "load_reset",
     "load_vehicle",
 ]
@@ -228,6 +230,18 @@ def load_vehicle(
             f"{err} ([plant] aircraft names an aircraft built like the shipped asv: eq. 2's "
             "data as properties, its systems and reset file; a stock JSBSim aircraft flies "
             "with `asv-jsbsim stock NAME --source ROOT`)") from None
+
+
+def aircraft_record(name: str = "asv", root: Path | None = None) -> dict[str, str]:
+    """``{name, folder, sha256}`` of the aircraft a result was flown with: the SHA-256 of
+    every file below its folder (relative paths and contents), so a result says which data
+    made it and a resumed study can refuse an edited aircraft."""
+    folder = aircraft_dir(name, root)
+    h = hashlib.sha256()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(f.relative_to(folder).as_posix().encode() + b"\0")
+        h.update(hashlib.sha256(f.read_bytes()).digest())
+    return {"name": name, "folder": str(folder), "sha256": h.hexdigest()}
 
 
 def file_versions(folder: Path, *, recursive: bool = False) -> tuple:

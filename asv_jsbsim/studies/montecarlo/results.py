@@ -12,6 +12,7 @@ from pathlib import Path
 from ... import __version__
 from ...errors import StudyError
 from ...files import atomic_path, note_written
+from ...plants.vehicle import aircraft_record
 from ...provenance import provenance
 from ...scenario.load import scenario_sha256
 from ...scenario.schema import Scenario
@@ -32,6 +33,7 @@ def scenario_digest(sc: Scenario) -> str:
 def make_header(sc: Scenario, plant: str, seed: int, runs: int,
                 controllers: Sequence[str]) -> dict:
     return {"format": FORMAT, "scenario": sc.name, "scenario_sha256": scenario_digest(sc),
+            "aircraft_sha256": aircraft_record(sc.plant.aircraft)["sha256"],
             "seed": seed, "plant": plant, "runs": runs, "controllers": list(controllers),
             "version": __version__, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "provenance": provenance(scenario_sha256=scenario_sha256(sc), seed=seed)}
@@ -97,10 +99,14 @@ def _row_problem(obj) -> str | None:
 
 
 def check_header(header: dict, expected: dict, path: Path) -> None:
-    """Refuse to resume ``path`` for another scenario, seed or plant."""
+    """Refuse to resume ``path`` for another scenario, seed, plant or aircraft data (a file
+    written before the aircraft was recorded is not checked for it)."""
+    keys = ["format", "scenario", "scenario_sha256", "seed", "plant"]
     bad = [f"{k}: file has {header.get(k)!r}, this study {expected[k]!r}"
-           for k in ("format", "scenario", "scenario_sha256", "seed", "plant")
-           if header.get(k) != expected[k]]
+           for k in keys if header.get(k) != expected[k]]
+    if "aircraft_sha256" in header and header["aircraft_sha256"] != expected["aircraft_sha256"]:
+        bad.append("aircraft: its files differ from the ones the file's runs flew (another "
+                   "--aircraft-root or $ASV_JSBSIM_ROOT, or edited data)")
     if bad:
         raise StudyError(f"cannot resume {path}: it belongs to another study ("
                          + "; ".join(bad) + "); use --overwrite or another --out")

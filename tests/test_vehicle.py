@@ -216,3 +216,40 @@ def test_a_misspelt_property_read_is_named_and_does_not_abort_the_process(tmp_pa
         assert (f"asv/aero/m-alpha-per-dg does not exist (read at {xml}:{line}); nothing "
                 "defines it") in proc.stderr
         assert "terminate called" not in proc.stderr and "internal error" not in proc.stderr
+
+
+@pytest.mark.jsbsim
+def test_declarations_follow_jsbsims_rules(tmp_path):
+    """The reduced model reads the values JSBSim loads: a property declared twice keeps its
+    first value (the reduced model took the last), and the including element's
+    <property value> overrides its system file's (the documented way to set a parameter;
+    the reduced model ignored it: a 20° fin limit against JSBSim's 3°)."""
+    from asv_jsbsim.plants.jsbsim.fdm import create_fdm
+
+    xml = _copy(tmp_path)
+    text = xml.read_text()
+    decl = re.search(r'<property value="[^"]+">\s*asv/aero/m-alpha-per-deg </property>', text)
+    text = (text[:decl.end()] + '\n<property value="-0.036"> asv/aero/m-alpha-per-deg </property>'
+            + text[decl.end():])
+    text = text.replace('<system file="elevator"/>', '<system file="elevator"> <property '
+                        'value="3.0"> fcs/elevator-limit-deg </property> </system>')
+    xml.write_text(text)
+    v, ref = load_vehicle(root=tmp_path), load_vehicle()
+    fdm = create_fdm(root=tmp_path)
+    assert v.m_alpha == fdm["asv/aero/m-alpha-per-deg"] == ref.m_alpha != -0.036
+    assert v.elevator_limit_deg == fdm["fcs/elevator-limit-deg"] == 3.0 != ref.elevator_limit_deg
+
+
+@pytest.mark.parametrize("xpath", ["mass_balance/emptywt", "mass_balance/iyy",
+                                   "metrics/chord", "metrics/wingarea"])
+@pytest.mark.parametrize("value", ["0", "-100"])
+def test_a_mass_inertia_or_size_that_is_not_positive_is_refused(tmp_path, xpath, value):
+    """iyy = 0 was a ZeroDivisionError (internal error) in the reduced model; a negative mass
+    or inertia flew."""
+    xml = _copy(tmp_path)
+    tag = xpath.split("/")[1]
+    text, k = re.subn(rf"(<{tag}\b[^>]*>)[^<]*(</{tag}>)", rf"\g<1> {value} \2", xml.read_text())
+    assert k == 1
+    xml.write_text(text)
+    with pytest.raises(VehicleDataError, match=rf"<{xpath}> must be > 0"):
+        load_vehicle(root=tmp_path)

@@ -151,21 +151,48 @@ def _element(path: Path, root: ET.Element, xpath: str) -> ET.Element:
     return el
 
 
-def _declared_properties(path: Path, root: ET.Element) -> dict[str, float]:
-    """All ``<property value="...">name</property>`` declarations of one XML document."""
-    out: dict[str, float] = {}
-    for el in root.iter("property"):
-        value = el.get("value")
-        if value is None:
-            continue
+def _declare(props: dict[str, float], path: Path, el: ET.Element, *, override: bool) -> None:
+    """Add the ``<property [value=...]>name</property>`` children of ``el`` to ``props`` as
+    JSBSim does (FGPropertyReader): a name already declared keeps its value unless
+    ``override`` (the including element's own properties); no value means 0."""
+    for child in el.findall("property"):
+        name, value = (child.text or "").strip(), child.get("value")
         try:
-            out[(el.text or "").strip()] = number = float(value)
-        except ValueError as exc:
-            raise VehicleDataError(f"{path}: property {el.text!r} value {value!r}") from exc
+            number = float(value) if value is not None else 0.0
+        except ValueError:
+            raise VehicleDataError(f"{path}: property {name!r} value {value!r}") from None
         if not math.isfinite(number):
-            raise VehicleDataError(f"{path}: property {(el.text or '').strip()!r} value "
-                                   f"{value!r} is not a finite number")
-    return out
+            raise VehicleDataError(f"{path}: property {name!r} value {value!r} is not a finite "
+                                   "number")
+        if override or name not in props:
+            props[name] = number
+
+
+#: The aircraft file's sections in the order JSBSim loads them (FGFDMExec::LoadModel).
+_SECTIONS = ("metrics", "mass_balance", "ground_reactions", "external_reactions",
+             "buoyant_forces", "propulsion", "system", "autopilot", "flight_control",
+             "aerodynamics")
+
+
+def _declared_properties(path: Path, doc: ET.Element, folder: Path) -> dict[str, float]:
+    """The property values JSBSim declares from aircraft file ``path``: its sections in
+    JSBSim's order; a section read from ``Systems/<file>.xml`` declares the file's properties,
+    then the including element's override them (FGModel::Upload). The first declaration of a
+    name wins otherwise, as in JSBSim ("already defined ... will not be overridden")."""
+    props: dict[str, float] = {}
+    for tag in _SECTIONS:
+        for el in doc.findall(tag):
+            file = el.get("file")
+            if not file:
+                _declare(props, path, el, override=False)
+                continue
+            _validate_name(file, "system file")
+            sys_path = folder / "Systems" / f"{file}.xml"
+            if not sys_path.is_file():
+                raise VehicleDataError(f"{path}: system file {file!r} not found at {sys_path}")
+            _declare(props, sys_path, _parse(sys_path), override=False)
+            _declare(props, path, el, override=True)
+    return props
 
 
 def load_reset(
@@ -260,16 +287,7 @@ def _load_vehicle(folder: Path, name: str, root: Path | None, reset: str,
     if doc.tag != "fdm_config":
         raise VehicleDataError(f"{path}: root element is <{doc.tag}>, expected <fdm_config>")
 
-    props = _declared_properties(path, doc)
-    for sys_el in doc.iter("system"):
-        file = sys_el.get("file")
-        if not file:
-            continue
-        _validate_name(file, "system file")
-        sys_path = folder / "Systems" / f"{file}.xml"
-        if not sys_path.is_file():
-            raise VehicleDataError(f"{path}: system file {file!r} not found at {sys_path}")
-        props.update(_declared_properties(sys_path, _parse(sys_path)))
+    props = _declared_properties(path, doc, folder)
 
     def prop(pname: str) -> float:
         if pname not in props:
@@ -281,16 +299,23 @@ def _load_vehicle(folder: Path, name: str, root: Path | None, reset: str,
     def num(xpath: str, table: dict[str, float], default_unit: str) -> float:
         return _number(path, _element(path, doc, xpath), table, default_unit)
 
+    def positive(xpath: str, table: dict[str, float], default_unit: str) -> float:
+        value = num(xpath, table, default_unit)
+        if value <= 0:
+            raise VehicleDataError(f"{path}: <{xpath}> must be > 0 (it is {value:g} in SI "
+                                   "units)")
+        return value
+
     cruise = load_reset(reset, name, root)
     return Vehicle(
         name=name,
-        S_m2=num("metrics/wingarea", _AREA, "FT2"),
-        L_m=num("metrics/chord", _LENGTH, "FT"),
+        S_m2=positive("metrics/wingarea", _AREA, "FT2"),
+        L_m=positive("metrics/chord", _LENGTH, "FT"),
         span_m=num("metrics/wingspan", _LENGTH, "FT"),
-        mass_kg=num("mass_balance/emptywt", _MASS, "LBS"),
-        Ixx_kgm2=num("mass_balance/ixx", _INERTIA, "SLUG*FT2"),
-        Jz_kgm2=num("mass_balance/iyy", _INERTIA, "SLUG*FT2"),
-        Izz_kgm2=num("mass_balance/izz", _INERTIA, "SLUG*FT2"),
+        mass_kg=positive("mass_balance/emptywt", _MASS, "LBS"),
+        Ixx_kgm2=positive("mass_balance/ixx", _INERTIA, "SLUG*FT2"),
+        Jz_kgm2=positive("mass_balance/iyy", _INERTIA, "SLUG*FT2"),
+        Izz_kgm2=positive("mass_balance/izz", _INERTIA, "SLUG*FT2"),
         m0=prop("asv/aero/m0"),
         m_alpha=prop("asv/aero/m-alpha-per-deg"),
         m_alpha2=prop("asv/aero/m-alpha2-per-deg2"),

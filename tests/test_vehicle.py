@@ -253,3 +253,39 @@ def test_a_mass_inertia_or_size_that_is_not_positive_is_refused(tmp_path, xpath,
     xml.write_text(text)
     with pytest.raises(VehicleDataError, match=rf"<{xpath}> must be > 0"):
         load_vehicle(root=tmp_path)
+
+
+@pytest.mark.jsbsim
+def test_reset_angles_without_a_unit_are_read_in_jsbsims_units(tmp_path):
+    """<gamma> 2.0 </gamma> without a unit: JSBSim reads degrees, the tool read radians (a
+    114.6° climb, status ok). Checked against JSBSim loading the same file."""
+    import jsbsim
+
+    xml = _copy(tmp_path)
+    reset = xml.parent / "cruise_12km.xml"
+    text = reset.read_text()
+    text = re.sub(r'<gamma unit="DEG">[^<]*</gamma>', "<gamma> 2.0 </gamma>", text)
+    text = re.sub(r'<psi unit="DEG">[^<]*</psi>', "<psi> 0.5 </psi>", text)
+    reset.write_text(text)
+    point = load_reset(root=tmp_path)
+    fdm = jsbsim.FGFDMExec(str(tmp_path))
+    fdm.load_model("asv")
+    assert fdm.load_ic("cruise_12km", True)
+    assert point.gamma_deg == pytest.approx(fdm["ic/gamma-deg"], rel=1e-9)
+    assert point.gamma_deg == pytest.approx(2.0)
+    assert point.psi_deg == pytest.approx(fdm["ic/psi-true-deg"], rel=1e-9)
+
+
+@pytest.mark.parametrize("element, says", [
+    ('<phi unit="DEG"> 5 </phi>', "<phi> must be 0"),
+    ("<theta> 0.1 </theta>", "<theta> must be 0"),
+    ('<mach> 3 </mach>', "<mach> is not used by this tool"),
+    ('<ubody unit="FT/SEC"> 100 </ubody>', "<ubody> is not used by this tool"),
+])
+def test_reset_elements_the_tool_would_ignore_are_refused(tmp_path, element, says):
+    """A bank angle or a Mach number in the reset file was silently ignored (the tool flies the
+    trimmed level flight at altitudeMSL and vt)."""
+    reset = _copy(tmp_path).parent / "cruise_12km.xml"
+    reset.write_text(reset.read_text().replace("</initialize>", element + "\n</initialize>"))
+    with pytest.raises(VehicleDataError, match=re.escape(says)):
+        load_reset(root=tmp_path)

@@ -195,6 +195,14 @@ def _declared_properties(path: Path, doc: ET.Element, folder: Path) -> dict[str,
     return props
 
 
+#: A reset file's angles without a unit attribute: JSBSim reads them in these units.
+_ANGLE_UNIT = {"gamma": "DEG", "alpha": "DEG", "beta": "DEG", "psi": "RAD", "phi": "RAD",
+               "theta": "RAD", "latitude": "RAD", "longitude": "RAD"}
+_ZERO_ANGLES = ("phi", "theta", "alpha", "beta")
+_RESET_ELEMENTS = {"latitude", "longitude", "altitudeMSL", "vt", "gamma", "psi", *_ZERO_ANGLES,
+                   "running", "trim"}
+
+
 def load_reset(
     reset: str = "cruise_12km", name: str = "asv", root: Path | None = None
 ) -> ResetPoint:
@@ -220,10 +228,21 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
     if alt is None:
         raise VehicleDataError(f"{path}: missing element <altitudeMSL>")
     vt = _element(path, doc, "vt")
+    for el in doc:
+        if not isinstance(el.tag, str):
+            continue  # a comment
+        if el.tag in _ZERO_ANGLES and _number(path, el, _ANGLE, _ANGLE_UNIT[el.tag]) != 0:
+            raise VehicleDataError(f"{path}: <{el.tag}> must be 0: the tool flies trimmed level "
+                                   "wings-level flight (the trim sets α and θ)")
+        if el.tag not in _RESET_ELEMENTS:
+            raise VehicleDataError(
+                f"{path}: <{el.tag}> is not used by this tool (it flies the trimmed flight at "
+                "<altitudeMSL> and <vt>, heading <psi>, climbing at <gamma>, from <latitude>, "
+                "<longitude>): remove it")
 
-    def angle(tag: str) -> float:
+    def angle(tag: str) -> float:  # without a unit, in JSBSim's unit for it (FGInitialCondition)
         el = doc.find(tag)
-        return 0.0 if el is None else _number(path, el, _ANGLE, "RAD")
+        return 0.0 if el is None else _number(path, el, _ANGLE, _ANGLE_UNIT[tag])
 
     return ResetPoint(
         name=reset,

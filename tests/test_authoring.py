@@ -95,6 +95,29 @@ def test_init_check_run(tmp_path: Path, capsys, monkeypatch):
     assert (tmp_path / "out" / "mine-reduced" / "metrics.json").is_file()
 
 
+def test_init_with_an_aircraft_root_of_ones_own_aircraft_only(tmp_path: Path, capsys,
+                                                                  monkeypatch):
+    """A root holding only the user's aircraft (no asv): init refused ("aircraft 'asv' not
+    found"), so the starting file could not be written. It is written, with a warning to set
+    [plant] aircraft, and checks once that is done."""
+    import shutil
+
+    from asv_jsbsim.resources import ROOT_ENV, default_jsbsim_root
+
+    root = tmp_path / "root"
+    mine = root / "aircraft" / "mine"
+    shutil.copytree(default_jsbsim_root() / "aircraft" / "asv", mine)
+    (mine / "asv.xml").rename(mine / "mine.xml")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(ROOT_ENV, str(root))
+    assert main(["init", "qq"]) == 0
+    assert "your aircraft root has no 'asv': set [plant] aircraft" in capsys.readouterr().err
+    text = (tmp_path / "qq.toml").read_text()
+    assert main(["check", "qq.toml"]) == 2  # as written, it names the shipped aircraft
+    (tmp_path / "qq.toml").write_text(text.replace('aircraft = "asv"', 'aircraft = "mine"'))
+    assert main(["check", "qq.toml"]) == 0
+
+
 def test_init_with_a_file_name_writes_that_file(tmp_path: Path, monkeypatch):
     """`init mine.toml` writes mine.toml named "mine" (it wrote mine.toml.toml)."""
     monkeypatch.chdir(tmp_path)

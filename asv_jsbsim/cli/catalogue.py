@@ -19,8 +19,9 @@ from ..scenario.load import (
     scenario_purpose,
     shipped_scenarios,
 )
+from ..scenario.schema import Scenario
 from ..scenario.template import scenario_template
-from .common import GLOBAL_FLAGS, log
+from .common import GLOBAL_FLAGS, aircraft_fallback, log
 
 __all__ = ["cmd_check", "cmd_init", "cmd_scenarios", "cmd_schema", "register"]
 
@@ -106,10 +107,18 @@ def cmd_init(args: argparse.Namespace) -> int:
         raise UsageError(f"scenario name {args.name!r}: use letters, digits, '_', '-', '.' "
                          "(it is a label, not a path)")
     out = _target(args.output, Path(f"{args.name}.toml"), args.overwrite)
-    base = load_scenario(find_scenario(args.source))
-    sc = parse_scenario({**base.model_dump(mode="json", exclude_unset=True), "name": args.name,
-                         "description": f"{base.description} (started from {base.name})"
-                         if base.description else f"started from {base.name}"}, args.name)
+
+    def make() -> tuple[Scenario, Scenario]:
+        base = load_scenario(find_scenario(args.source))
+        return base, parse_scenario({
+            **base.model_dump(mode="json", exclude_unset=True), "name": args.name,
+            "description": f"{base.description} (started from {base.name})"
+            if base.description else f"started from {base.name}"}, args.name)
+
+    (base, sc), shipped = aircraft_fallback(make)
+    if shipped:
+        log.warning(f"your aircraft root has no {sc.plant.aircraft!r}: set [plant] aircraft in "
+                    f"{out} to one of yours before flying it")
     schema = (scenario_dir() / "scenario.schema.json").resolve()
     write_text(out, scenario_template(sc, schema_path=str(schema) if schema.is_file() else None))
     print(f"wrote {out} (from {base.name}); check it with `asv-jsbsim check {out}` and fly it "

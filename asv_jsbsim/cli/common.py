@@ -10,17 +10,35 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
-from ..errors import UsageError
+from ..errors import ScenarioError, UsageError
 from ..output.timeseries import TIMESERIES_FORMATS
 from ..scenario.build import controller_names
 from ..scenario.load import find_scenario, load_scenario
 from ..scenario.schema import Scenario
 
-__all__ = ["GLOBAL_FLAGS", "add_loop_flag", "add_out_flags", "add_telemetry_flags",
-           "add_timeseries_flag", "check_file_target", "folder", "log", "make_telemetry",
-           "progress_printer", "recording_note", "scenario_and_controllers", "timeseries_format",
-           "use_aircraft_root", "with_loop", "written_summary"]
+T = TypeVar("T")
+
+__all__ = [
+    "GLOBAL_FLAGS",
+    "add_loop_flag",
+    "add_out_flags",
+    "add_telemetry_flags",
+    "add_timeseries_flag",
+    "aircraft_fallback",
+    "check_file_target",
+    "folder",
+    "log",
+    "make_telemetry",
+    "progress_printer",
+    "recording_note",
+    "scenario_and_controllers",
+    "timeseries_format",
+    "use_aircraft_root",
+    "with_loop",
+    "written_summary",
+]
 
 log = logging.getLogger("asv_jsbsim")
 
@@ -151,6 +169,23 @@ def with_loop(sc: Scenario, loop: str | None, plant: str | None = None) -> Scena
         raise UsageError("--loop jsbsim: the loop inside JSBSim needs the JSBSim plant "
                          "(--plant jsbsim); this command flies the reduced model")
     return sc.model_copy(update={"plant": sc.plant.model_copy(update={"loop": loop})})
+
+
+def aircraft_fallback(load: Callable[[], T]) -> tuple[T, bool]:
+    """``load()`` (reads a scenario); if it fails only because the user's aircraft root
+    (--aircraft-root, $ASV_JSBSIM_ROOT) lacks the scenario's aircraft, ``load()`` again against
+    the shipped aircraft. Returns (result, whether it fell back), for commands that do not fly
+    the scenario's aircraft (``stock``) or only write a file (``init``)."""
+    from ..resources import ROOT_ENV, shipped_aircraft
+
+    try:
+        return load(), False
+    except ScenarioError as err:
+        if not os.environ.get(ROOT_ENV, "").strip() or not any(
+                p.startswith("plant.aircraft:") for p in err.problems):
+            raise
+    with shipped_aircraft():
+        return load(), True
 
 
 def scenario_and_controllers(name: str, controller: str | None) -> tuple[Scenario, list[str]]:

@@ -22,7 +22,7 @@ from ..output.figures import plot_comparison
 from ..plants.jsbsim.stock import HOSTS, HostAircraft, stock_root
 from ..plants.jsbsim.system import PROPERTY_NAME, check_destination
 from ..plants.vehicle import aircraft_dir
-from ..resources import ROOT_ENV, shipped_aircraft
+from ..resources import ROOT_ENV
 from ..scenario.load import parse_scenario
 from ..scenario.schema import Scenario
 from ..studies.third_party import STOCK_CASES, fly_stock
@@ -30,6 +30,7 @@ from .common import (
     GLOBAL_FLAGS,
     add_out_flags,
     add_telemetry_flags,
+    aircraft_fallback,
     close_after_failure,
     log,
     make_telemetry,
@@ -147,17 +148,9 @@ def cmd_stock(args: argparse.Namespace) -> int:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[Scenario, list[str]]:
-    """The scenario and its controllers. Its plant section is the ASV's and is not flown on a
-    stock aircraft: if the scenario's aircraft is missing from the user's aircraft root
-    (--aircraft-root, $ASV_JSBSIM_ROOT), it is checked against the shipped ASV instead."""
-    try:
-        return scenario_and_controllers(args.scenario, args.controller)
-    except ScenarioError as err:
-        if not os.environ.get(ROOT_ENV) or not any(
-                p.startswith("plant.aircraft:") for p in err.problems):
-            raise
-    with shipped_aircraft():
-        return scenario_and_controllers(args.scenario, args.controller)
+    """The scenario and its controllers; its plant section is the ASV's and is not flown on a
+    stock aircraft, so a user's aircraft root without it falls back to the shipped ASV."""
+    return aircraft_fallback(lambda: scenario_and_controllers(args.scenario, args.controller))[0]
 
 
 def _known_aircraft(args: argparse.Namespace) -> None:

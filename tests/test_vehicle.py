@@ -289,3 +289,15 @@ def test_reset_elements_the_tool_would_ignore_are_refused(tmp_path, element, say
     reset.write_text(reset.read_text().replace("</initialize>", element + "\n</initialize>"))
     with pytest.raises(VehicleDataError, match=re.escape(says)):
         load_reset(root=tmp_path)
+
+
+def test_a_symlinked_aircraft_folder_is_found(tmp_path):
+    """aircraft/mine -> a folder elsewhere (JSBSim loads it): refused as "escapes the aircraft
+    folder" although the name is plain."""
+    store = tmp_path / "store" / "asv"
+    shutil.copytree(AIRCRAFT_ROOT / "asv", store)
+    (tmp_path / "root" / "aircraft").mkdir(parents=True)
+    (tmp_path / "root" / "aircraft" / "asv").symlink_to(store, target_is_directory=True)
+    v = load_vehicle(root=tmp_path / "root")
+    assert v.m_alpha == load_vehicle().m_alpha
+    assert aircraft_dir("asv", tmp_path / "root").resolve() == store.resolve()

@@ -117,9 +117,10 @@ def aircraft_dir(name: str = "asv", root: Path | None = None) -> Path:
 
 @functools.lru_cache(maxsize=64)
 def _resolved(root: str, name: str, cwd: str) -> tuple[Path, Path]:
-    """(root/aircraft, root/aircraft/name) resolved (a Monte Carlo asks once per file read)."""
+    """(root/aircraft resolved, its folder ``name``), asked once per file read in a Monte Carlo;
+    the folder itself may be a symbolic link (a plain name cannot leave the aircraft folder)."""
     base = (Path(root) / "aircraft").resolve()
-    return base, (base / name).resolve()
+    return base, base / name
 
 
 def _parse(path: Path) -> ET.Element:

@@ -4,8 +4,10 @@ project's own JSBSim flights."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
+import shlex
 import subprocess
 import sys
 import time
@@ -19,7 +21,7 @@ from asv_jsbsim.errors import JSBSimError, UsageError
 from asv_jsbsim.resources import scenario_dir
 from asv_jsbsim.scenario.build import PlantOptions, fly
 from asv_jsbsim.scenario.load import find_scenario, load_scenario
-from asv_jsbsim.studies.export import export_scenario, run_stock_cli, score_csv
+from asv_jsbsim.studies.export import CSV_COLUMNS, export_scenario, run_stock_cli, score_csv
 
 pytestmark = pytest.mark.jsbsim
 
@@ -178,3 +180,165 @@ def test_export_run_with_a_bad_stock_cli_writes_nothing(tmp_path, capsys):
     assert main(["export", "case1_nominal", "--run", "--jsbsim", str(tmp_path / "nope"),
                  "--out", str(out)]) == 2
     assert "not an executable" in capsys.readouterr().err and not out.exists()
+
+
+def _cli_export(tmp_path: Path, name: str, *args: str, **fields) -> Path:
+    """``export`` of a short case 1 named ``name`` into tmp_path/ex (exit 0 asserted)."""
+    f = _awkward_toml(tmp_path, name=f'"{name}"', description='"plain"', **fields)
+    out = tmp_path / "ex"
+    assert main(["export", str(f), "--out", str(out), *args]) == 0
+    return out
+
+
+def _own(sc, controller: str):
+    return fly(sc, controller, PlantOptions(kind="jsbsim", loop="jsbsim"), record=False).metrics
+
+
+def test_the_funnel_counters_are_the_stock_clis(tmp_path):
+    """λ clamps and funnel yields in score.json are counted inside the stock CLI's flight
+    (they were always 0): the printed gain clamps and yields, as in the tool's own flight."""
+    out = tmp_path / "ex"
+    assert main(["export", "case1_nominal", "--controller", "ladrc_ppc_printed_gain", "--run",
+                 "--out", str(out)]) == 0
+    got = json.loads((out / "score.json").read_text())["metrics"]
+    own = _own(_scenario("case1_nominal"), "ladrc_ppc_printed_gain")
+    assert own.clamp_samples > 100 and own.yield_samples > 10
+    assert (got["lambda_clamp_samples"], got["funnel_yield_samples"]) == (
+        own.clamp_samples, own.yield_samples)
+
+
+def test_the_rotational_integrators_are_flown(tmp_path):
+    """plant.rotational_integrators reach the script: the stock CLI's metrics equal the tool's
+    own flight with them, which differ from JSBSim's default integrators."""
+    f = tmp_path / "integ.toml"
+    text = (scenario_dir() / "case1_nominal.toml").read_text(encoding="utf-8")
+    text = text.replace("duration_s = 4.0", "duration_s = 1.0")
+    f.write_text(text.replace("[plant]\n", "[plant]\nrotational_integrators = [5, 5]\n"))
+    sc = load_scenario(f)
+    exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
+    stock = score_csv(run_stock_cli(exp), exp)[0].to_dict()
+    own = _own(sc, "ladrc_ppc").to_dict()
+    plain = _own(sc.model_copy(update={"plant": sc.plant.model_copy(
+        update={"rotational_integrators": None})}), "ladrc_ppc").to_dict()
+    for k in ("av_deg", "sd_deg", "acc_deg2_s"):
+        assert stock[k] == pytest.approx(own[k], rel=1e-8), k
+    assert abs(own["acc_deg2_s"] / plain["acc_deg2_s"] - 1) > 1e-3
+
+
+def test_the_fin_limits_hold_in_the_stock_clis_trim(tmp_path):
+    """A scenario's fin limits are set before the trim, as in the tool's plant: the stock
+    CLI's trim elevator and ACC agree to ~1e-9 (they were 3e-5 off, set after the trim)."""
+    sc = _scenario("actuator_saturation")
+    exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
+    metrics, inside = score_csv(run_stock_cli(exp), exp)
+    trim = json.loads((exp.folder / "export.json").read_text())["trim_elevator_deg"]
+    assert inside["trim_elevator_deg"] == pytest.approx(trim, abs=1e-8)
+    own = _own(sc, "ladrc_ppc")
+    assert metrics.acc_deg2_s == pytest.approx(own.acc_deg2_s, rel=1e-8)
+    assert metrics.av_deg == pytest.approx(own.av_deg, rel=1e-8)
+
+
+@pytest.mark.parametrize("name", ["v1.2-test", "a..b", "x.xml"])
+def test_a_name_with_dots_flies(tmp_path, name):
+    """JSBSim takes what follows a '.' in a file name as its extension: the reset file is
+    named with its .xml, and the stock CLI flies every name the schema allows."""
+    out = _cli_export(tmp_path, name, "--run")
+    assert "av_deg" in json.loads((out / "score.json").read_text())["metrics"]
+    assert (out / f"{name}.csv").is_file()
+
+
+def _fake_cli(tmp_path: Path, body: str) -> Path:
+    exe = tmp_path / "fake" / "jsbsim"
+    exe.parent.mkdir(exist_ok=True)
+    exe.write_text("#!/bin/sh\n" + body)
+    exe.chmod(0o755)
+    return exe
+
+
+def test_a_failing_stock_cli_reports_its_message_not_a_traceback(tmp_path):
+    sc = load_scenario(_awkward_toml(tmp_path, name='"plain"', description='""'))
+    exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
+    exe = _fake_cli(tmp_path, """cat >&2 <<'E'
+Traceback (most recent call last):
+  File "/venv/bin/jsbsim", line 8, in <module>
+    sys.exit(main())
+  File "_jsbsim.pyx", line 1969, in _jsbsim.FGFDMExec.load_script
+_jsbsim.LogExceptionError: File: Path "./aircraft/asv/ic_x" could not be read.
+E
+exit 1
+""")
+    with pytest.raises(JSBSimError) as err:
+        run_stock_cli(exp, str(exe))
+    assert str(err.value) == (f'{exe} exited with 1: File: Path "./aircraft/asv/ic_x" could '
+                              "not be read.")
+
+
+_HEAD = "Time," + ",".join(CSV_COLUMNS)
+_ROW = ",".join(["0.001"] + ["1"] * len(CSV_COLUMNS))
+
+
+@pytest.mark.parametrize(("content", "problem"), [
+    (b"", "empty"),
+    (f"{_HEAD}\n{_ROW}\n{_ROW.replace(',1,', ',abc,', 1)}\n".encode(),
+     "line 3: a value is not a number"),
+    (f"{_HEAD.replace(',engaged', '')}\n{_ROW[:-2]}\n".encode(), "no column engaged"),
+    (f"{_HEAD}\n{_ROW}\n{_ROW},1\n".encode(), "line 3: 18 values, the header names 17"),
+    (f"{_HEAD}\n{_ROW}\n".encode() + b"\xff\xfe,1\n", "not a readable CSV"),
+])
+def test_a_malformed_csv_of_the_stock_cli_is_reported(tmp_path, capsys, content, problem):
+    """A CSV the --jsbsim executable wrote that cannot be scored: exit 2 naming the CSV and
+    the problem (it was an internal error)."""
+    src = tmp_path / "content.csv"
+    src.write_bytes(content)
+    exe = _fake_cli(tmp_path, f"""for a in "$@"; do case "$a" in
+  --outputlogfile=*) cp {shlex.quote(str(src))} "${{a#--outputlogfile=}}";; esac; done
+""")
+    f = _awkward_toml(tmp_path, name='"plain"', description='""')
+    out = tmp_path / "ex"
+    assert main(["export", str(f), "--out", str(out), "--run", "--jsbsim", str(exe)]) == 2
+    err = capsys.readouterr().err
+    assert f"{out / 'plain.csv'}" in err and problem in err, err
+
+
+def test_export_flies_one_controller(tmp_path, capsys):
+    out = tmp_path / "ex"
+    assert main(["export", "case1_nominal", "--controller", "all", "--out", str(out)]) == 2
+    assert "one controller" in capsys.readouterr().err and not out.exists()
+    with pytest.raises(UsageError, match="one controller"):
+        export_scenario(_scenario("case1_nominal"), "all", out)
+
+
+def test_the_fly_it_line_runs_as_printed(tmp_path, capsys):
+    """In a folder with spaces, with the stock CLI found (its path, not a bare jsbsim)."""
+    exe = str(Path(sys.executable).parent / "jsbsim")
+    f = _awkward_toml(tmp_path, name='"plain"', description='""')
+    out = tmp_path / "my exports" / "ex 1"
+    assert main(["export", str(f), "--out", str(out), "--jsbsim", exe]) == 0
+    line = capsys.readouterr().out.split("fly it:", 1)[1].strip().splitlines()[0]
+    assert shlex.quote(exe) in line
+    res = subprocess.run(line, shell=True, cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr[-500:]
+    assert (out / "plain.csv").is_file()
+
+
+def test_a_blocked_export_leaves_nothing_behind(tmp_path, capsys, monkeypatch):
+    """A file where the export needs a folder is named before anything is written; a write
+    that fails midway removes the aircraft copy and scripts it had written."""
+    out = tmp_path / "o1"
+    out.mkdir()
+    (out / "scripts").write_text("mine")
+    assert main(["export", "case1_nominal", "--out", str(out)]) == 2
+    assert f"{out / 'scripts'} is a file" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["scripts"]
+
+    import asv_jsbsim.studies.export as export
+
+    def full(path, data):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(export, "write_json", full)
+    out2 = tmp_path / "o2"
+    assert main(["export", "case1_nominal", "--out", str(out2)]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert not out2.exists()  # the aircraft copy and scripts, then the folder it created

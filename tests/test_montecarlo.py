@@ -237,8 +237,8 @@ def test_resume_refuses_runs_flown_with_other_aircraft_data(tmp_path: Path, monk
     root = tmp_path / "root"
     shutil.copytree(jsbsim_root() / "aircraft" / "asv", root / "aircraft" / "asv")
     xml = root / "aircraft" / "asv" / "asv.xml"
-    text, k = re.subn(r"(<property value=\")[^\"]+(\">\s*asv/aero/m-alpha-per-deg)", r"\g<1>-0.036\2",
-                      xml.read_text())
+    text, k = re.subn(r"(<property value=\")[^\"]+(\">\s*asv/aero/m-alpha-per-deg)",
+                      r"\g<1>-0.036\2", xml.read_text())
     assert k == 1
     xml.write_text(text)
     sc = make_scenario(runs=4)

@@ -4,9 +4,10 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 from pathlib import Path
 
-from ..errors import EXIT_OK
+from ..errors import EXIT_OK, UsageError
 from ..files import output_folder
 from ..output.tables import grid
 from ..scenario.build import PlantOptions, fly
@@ -21,7 +22,8 @@ from .common import GLOBAL_FLAGS, add_out_flags, log, scenario_and_controllers
 
 __all__ = ["cmd_export", "register"]
 
-METRICS = ("av_deg", "sd_deg", "acc_deg2_s", "ct_1e-3_s", "max_e_over_rho")
+METRICS = ("av_deg", "sd_deg", "acc_deg2_s", "ct_1e-3_s", "max_e_over_rho",
+           "lambda_clamp_samples", "funnel_yield_samples")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "--run flies it with the stock CLI and scores the CSV.")
     p.add_argument("scenario", help="a .toml file or a shipped scenario name")
     p.add_argument("--controller", default=None,
-                   help="the controller to fly (default: ladrc_ppc, else the first)")
+                   help="the one controller to fly (default: ladrc_ppc, else the first)")
     p.add_argument("--run", action="store_true",
                    help="run the stock jsbsim CLI on it, score its CSV and compare with this "
                         "tool's own flight (loop inside JSBSim)")
@@ -46,19 +48,25 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_export(args: argparse.Namespace) -> int:
     sc, names = scenario_and_controllers(args.scenario, args.controller)
-    name = names[0] if args.controller else None
+    if args.controller == "all":
+        raise UsageError(f"export flies one controller, not all: give one of {', '.join(names)}")
     out_dir = args.out if args.out is not None else Path("out") / "export" / sc.name
-    if args.run:
-        find_stock_cli(args.jsbsim)  # a bad --jsbsim before anything is written
+    exe, note = "jsbsim", "  (no jsbsim beside this Python or on PATH: use its path)"
+    try:
+        exe, note = find_stock_cli(args.jsbsim), ""
+    except UsageError:
+        if args.run or args.jsbsim is not None:  # a bad --jsbsim before anything is written
+            raise
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim export") as out:
-        exp = export_scenario(sc, name, out, overwrite=args.overwrite)
+        exp = export_scenario(sc, args.controller and names[0], out, overwrite=args.overwrite)
         print(f"wrote {exp.folder}: {exp.script.relative_to(exp.folder)} (controller "
               f"{exp.controller}, {exp.samples} samples at h = {exp.h:g} s)\n"
-              f"fly it:  cd {exp.folder} && {' '.join(exp.command())}")
+              f"fly it:  cd {shlex.quote(str(exp.folder))} && {shlex.join(exp.command(exe))}"
+              f"{note}")
         if not args.run:
             return EXIT_OK
         log.info("running the stock jsbsim CLI ...")
-        metrics, inside = score_csv(run_stock_cli(exp, args.jsbsim), exp)
+        metrics, inside = score_csv(run_stock_cli(exp, exe), exp)
         write_score(out / "score.json", exp, metrics, inside)
         own = fly(sc, exp.controller, PlantOptions(kind="jsbsim", loop="jsbsim"),
                   record=False).metrics.to_dict()
@@ -70,7 +78,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def _f(x) -> str:
-    return "—" if x is None else f"{x:.6g}"
+    return "n/a" if x is None else f"{x:.6g}"
 
 
 def _rel(a, b) -> str:

@@ -12,13 +12,15 @@ The rate: the script's ``<run dt>`` is the scenario's JSBSim dt, which JSBSim's 
 the ``jsbsim`` of the Python wheel replaces it by its own default, 120 Hz, unless given
 ``--simulation-rate``, so :meth:`Export.command` passes it, and the script refuses any other
 rate (it stops in its first frame with a message instead of flying the scenario at 120 Hz).
-It trims longitudinally (reset file), then in its first frame engages the speed hold, sets the
-perturbations, the controller's and the metrics' parameters, and engages the controller.
+The script declares the fin's limits and the rotational integrators (set before the trim, as
+in the tool's plant), trims longitudinally (reset file), then in its first frame engages the
+speed hold, sets the perturbations and the controller's and metrics' parameters, and engages.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 import re
 import shutil
@@ -42,7 +44,7 @@ from ..files import (
     write_text,
 )
 from ..plants.jsbsim.fdm import flat_planet_xml
-from ..plants.jsbsim.plant import PROPERTY_OF
+from ..plants.jsbsim.plant import PROPERTY_OF, ROTATIONAL_INTEGRATORS
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
 from ..plants.vehicle import aircraft_dir
 from ..resources import jsbsim_root
@@ -67,7 +69,7 @@ CSV_COLUMNS = {
     "theta_deg": "attitude/theta-deg", "theta_op_deg": P.theta_op, "u_deg": P.u,
     "rho_deg": P.rho, "alpha_deg": "aero/alpha-deg", "q_rad_s": "velocities/q-rad_sec",
     "elevator_deg": "fcs/elevator-pos-deg", "sum_abs_e": P.m_sum_abs, "sum_sq_e": P.m_sum_sq,
-    "sum_u2": P.m_sum_u2,
+    "sum_u2": P.m_sum_u2, "u_op_deg": P.u_op, "clamps": P.clamps, "yields": P.yields,
 }
 
 
@@ -82,7 +84,6 @@ class Export:
     h: float
     samples: int
     has_funnel: bool
-
     dt: float = 1e-3
 
     def command(self, jsbsim: str = "jsbsim") -> list[str]:
@@ -122,11 +123,16 @@ def _xml_text(text: str) -> str:
     return escape(_NOT_XML.sub(" ", text))
 
 
+def _outputs(sc: Scenario) -> dict[str, bool]:
+    """What an export of ``sc`` (and its stock-CLI run) writes in its folder → is a folder."""
+    return {"aircraft": True, f"aircraft/{sc.plant.aircraft}": True, "scripts": True,
+            "export.json": False, "score.json": False, f"{sc.name}.csv": False,
+            f"scripts/{sc.name}.xml": False, f"scripts/{sc.name}_output.xml": False}
+
+
 def _earlier_export(sc: Scenario, out: Path) -> list[str]:
     """The files of an earlier export of ``sc`` (or its stock-CLI run) this one would replace."""
-    names = ("export.json", "score.json", f"aircraft/{sc.plant.aircraft}",
-             f"scripts/{sc.name}.xml", f"scripts/{sc.name}_output.xml", f"{sc.name}.csv")
-    return [n for n in names if (out / n).exists()]
+    return [n for n in list(_outputs(sc))[1:] if n != "scripts" and (out / n).exists()]
 
 
 def _copy_aircraft(src: Path, dest: Path, edit) -> None:
@@ -145,16 +151,41 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
     root, see the module doc). The plant is built and trimmed once here for b0 and the fin's
     limits; the CLI trims again from the same reset file. An earlier export in ``out`` is
     refused unless ``overwrite`` (then its aircraft copy, scripts, CSV and score are replaced).
+    A failed export removes what it created.
     """
     _check(sc)
+    if controller == "all":
+        raise UsageError("export flies one controller, not all: give one of "
+                         f"{', '.join(sc.controllers)}")
     found = _earlier_export(sc, out)
     if found and not overwrite:
         raise OutputExistsError(f"output folder {out} already holds results ({', '.join(found)})"
                                 "; pass --overwrite to replace them or choose another --out")
     name = controller or ("ladrc_ppc" if "ladrc_ppc" in sc.controllers else next(
         iter(sc.controllers)))
-    controller_names(sc, [name])
+    name = controller_names(sc, [name])[0]
     flight = build_flight(sc, name, PlantOptions(kind="jsbsim", loop="jsbsim"))
+    for rel, folder in _outputs(sc).items():  # what blocks it, before anything is written
+        if ((p := out / rel).exists() or p.is_symlink()) and p.is_dir() != folder:
+            raise UsageError(f"cannot export into {out}: {p} is a {'file' if folder else 'folder'}"
+                             "; remove it or choose another --out")
+    new = [out / p for p in _outputs(sc) if not (out / p).exists()]
+    try:
+        return _write(sc, name, flight, out, f"{sc.name}.csv")
+    except BaseException as err:
+        for p in reversed(new):  # what this export created, files first
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p, ignore_errors=True)
+            else:
+                p.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise UsageError(f"cannot write the export into {out}: {err.strerror or err} "
+                             f"({err.filename or '?'})") from None
+        raise
+
+
+def _write(sc: Scenario, name: str, flight, out: Path, csv_name: str) -> Export:
+    """The files of :func:`export_scenario`."""
     plant, ctrl = flight.plant, flight.controller
     profile = sc.command
     r0 = float(profile.sample(np.zeros(1))[0])
@@ -168,7 +199,7 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
 
     src = aircraft_dir(sc.plant.aircraft, jsbsim_root())
     cond = flight_condition(sc)
-    ic = f"ic_{sc.name}"
+    ic = f"ic_{sc.name}"  # referenced as ic_<name>.xml: JSBSim takes a '.' as an extension
 
     def edit(ac: Path) -> None:
         if system is not None:
@@ -183,28 +214,23 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
         write_text(ac / f"{ic}.xml", _reset_file(ic, cond.altitude_m, cond.speed_mps,
                                                  src / "cruise_12km.xml"))
 
-    for stale in ("score.json", f"{sc.name}.csv"):  # results of the export replaced here
+    for stale in ("score.json", csv_name):  # results of the export replaced here
         (out / stale).unlink(missing_ok=True)
     _copy_aircraft(src, out / "aircraft" / sc.plant.aircraft, edit)
 
-    sets = []
-    if sc.plant.speed_hold:
-        sets.append(("asv/speed-hold/engage", 1.0))
-    if sc.plant.elevator_limit_deg is not None:
-        sets.append(("fcs/elevator-limit-deg", sc.plant.elevator_limit_deg))
-    if sc.plant.elevator_rate_limit_deg_s is not None:
-        sets.append(("fcs/elevator-rate-limit-deg_sec", sc.plant.elevator_rate_limit_deg_s))
-    for pert, value in sc.perturbations.items():
-        prop, factor = PROPERTY_OF[pert]
-        sets.append((prop, factor * float(value)))
-    sets += [(k, float(v)) for k, v in settings.items()]
-    sets.append((P.engage, 1.0))
+    # set before the trim, as the tool's plant does (JSBSim sets a script's declarations then)
+    before = [("fcs/elevator-limit-deg", sc.plant.elevator_limit_deg),
+              ("fcs/elevator-rate-limit-deg_sec", sc.plant.elevator_rate_limit_deg_s),
+              *zip(ROTATIONAL_INTEGRATORS, sc.plant.rotational_integrators or (None, None),
+                   strict=True)]
+    sets = [("asv/speed-hold/engage", 1.0)] if sc.plant.speed_hold else []
+    sets += [(PROPERTY_OF[k][0], PROPERTY_OF[k][1] * float(v)) for k, v in sc.perturbations.items()]
+    sets += [*((k, float(v)) for k, v in settings.items()), (P.engage, 1.0)]
     h, dt = sc.sample_period_s, plant.dt
     n = round(sc.duration_s / h)
     end = (1 + (n - 1) * plant.frames) * dt
     scripts = out / "scripts"
     scripts.mkdir(parents=True, exist_ok=True)
-    csv_name = f"{sc.name}.csv"
     props = "\n".join(f'    <property caption="{c}"> {p} </property>'
                       for c, p in CSV_COLUMNS.items())
     write_text(scripts / f"{sc.name}_output.xml",
@@ -212,30 +238,29 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
                'and the metric sums -->\n'
                f'<output name={quoteattr(csv_name)} type="CSV" rate="{1.0 / dt!r}">\n{props}\n'
                '</output>\n')
+    declared = "".join(f'    <property value="{float(v)!r}"> {k} </property>\n'
+                       for k, v in before if v is not None)
     lines = "\n".join(f'      <set name="{k}" value="{v!r}"/>' for k, v in sets)
     rate_msg = f"needs dt = {dt!r} s: run the CLI with simulation-rate {1.0 / dt:.12g}"
     script = scripts / f"{sc.name}.xml"
     write_text(script, f'''<?xml version="1.0"?>
 <!-- Generated by asv-jsbsim export: the scenario of the runscript name below, controller
      {name}, loop inside JSBSim (Systems/ladrc_ppc.xml). Run the stock jsbsim CLI in the folder
-     above this one with the options root . and script scripts/ and this file's name (the
-     command is in export.json); it writes the CSV named in the output file. The rate is set
-     here (dt); the CLI's default would be 120 Hz. -->
+     above this one as export.json's command says (its rate: the CLI's default is 120 Hz); it
+     writes the CSV named in the output file. -->
 <runscript name={quoteattr(f"{sc.name} {name}")}>
   <description>{_xml_text(sc.description or sc.name)}</description>
-  <use aircraft={quoteattr(sc.plant.aircraft)} initialize={quoteattr(ic)}/>
+  <use aircraft={quoteattr(sc.plant.aircraft)} initialize={quoteattr(f"{ic}.xml")}/>
   <output file={quoteattr(f"{sc.name}_output.xml")}/>
   <run start="0.0" end="{end!r}" dt="{dt!r}">
-    <event name="wrong rate">
+{declared}    <event name="wrong rate">
       <description>not the scenario's rate (the CLI's default is 120 Hz): stop</description>
       <condition logic="OR">
         simulation/dt lt {dt * (1 - 1e-9)!r}
         simulation/dt gt {dt * (1 + 1e-9)!r}
       </condition>
       <set name="simulation/terminate" value="1"/>
-      <notify>
-        <description>{rate_msg}</description>
-      </notify>
+      <notify> <description>{rate_msg}</description> </notify>
     </event>
     <event name="engage">
       <description>first frame after the trim: speed hold, perturbations, parameters, engage
@@ -262,7 +287,7 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
 
 def find_stock_cli(jsbsim: str | None) -> str:
     """The absolute path of the stock CLI: ``jsbsim`` (a path, relative to the current folder,
-    or a name on PATH), by default the one on PATH, else the one beside this Python."""
+    or a name on PATH), by default the one beside this Python, else the one on PATH."""
     if jsbsim is None:
         found = shutil.which(str(Path(_python_dir()) / "jsbsim")) or shutil.which("jsbsim")
         if found is None:
@@ -348,33 +373,61 @@ def run_stock_cli(exp: Export, jsbsim: str | None = None, timeout_s: float = 600
         raise
     if proc.returncode != 0:
         tmp.unlink(missing_ok=True)
-        tail = " | ".join([ln.strip() for ln in stderr.splitlines() if ln.strip()][-3:])
-        raise JSBSimError(f"jsbsim exited with {proc.returncode}: {tail[-500:]}")
+        raise JSBSimError(f"{exe} exited with {proc.returncode}: {_failure(stderr)}")
     if not tmp.is_file():
-        raise JSBSimError(f"jsbsim wrote no {exp.csv_name} in {exp.folder}")
+        raise JSBSimError(f"{exe} wrote no {exp.csv_name} in {exp.folder}")
     os.replace(tmp, path)
     note_written(path)
     return path
 
 
-def _python_dir() -> str:
-    import sys
+def _failure(stderr: str) -> str:
+    """The last meaningful lines of the stock CLI's errors (of a traceback, the message)."""
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    frames = [i for i, ln in enumerate(lines) if re.match(r'\s*File ".*", line \d+', ln)]
+    if frames:
+        lines = [ln for ln in lines[frames[-1] + 1:] if not ln[:1].isspace()] or lines[-1:]
+        lines[0] = re.sub(r"^[\w.]*(?:Error|Exception): ", "", lines[0])
+    return " | ".join(ln.strip() for ln in lines[-3:])[-500:] or "(no error message)"
 
+
+def _python_dir() -> str:
     return str(Path(sys.executable).parent)
+
+
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    """The columns of a CSV the stock CLI wrote; a malformed one is a :class:`JSBSimError`
+    naming the file, the line and the problem."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = [(n, r) for n, r in enumerate(csv.reader(f), 1) if r]
+    except (UnicodeDecodeError, csv.Error) as err:
+        raise JSBSimError(f"{path}: not a readable CSV ({err})") from None
+    if not rows:
+        raise JSBSimError(f"{path}: empty (no header line); did the stock CLI fail?")
+    if len(rows) < 2:
+        raise JSBSimError(f"{path}: no samples (did the CLI run at the scenario's rate?)")
+    head = [c.strip() for c in rows[0][1]]
+    missing = [c for c in CSV_COLUMNS if c not in head]
+    if missing:
+        raise JSBSimError(f"{path}: no column {', '.join(missing)} (not the CSV of this "
+                          "export's output file)")
+    data = np.empty((len(rows) - 1, len(head)))
+    for i, (n, r) in enumerate(rows[1:]):
+        if len(r) != len(head):
+            raise JSBSimError(f"{path}, line {n}: {len(r)} values, the header names {len(head)}")
+        try:
+            data[i] = [float(x) for x in r]
+        except ValueError as err:
+            raise JSBSimError(f"{path}, line {n}: a value is not a number ({err})") from None
+    return {c: data[:, head.index(c)] for c in CSV_COLUMNS}
 
 
 def score_csv(path: Path, exp: Export) -> tuple[Metrics, dict]:
     """The metrics (eqs. 52–54) of the samples in the stock CLI's CSV, by the project's own
-    accumulator (:func:`~asv_jsbsim.sim.metrics.metrics_from_trace`), and the sums the
-    ladrc-metrics system accumulated inside JSBSim (for a cross-check)."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    head = [c.strip() for c in rows[0]]
-    data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=float)
-    if data.ndim != 2:
-        raise JSBSimError(f"{path}: no samples, expected {exp.samples} (did the CLI run at the "
-                          "scenario's rate?)")
-    col = {c: data[:, head.index(c)] for c in CSV_COLUMNS}
+    accumulator (:func:`~asv_jsbsim.sim.metrics.metrics_from_trace`) and the funnel's counters
+    logged there, and the trim elevator and sums found inside JSBSim (for a cross-check)."""
+    col = _read_csv(path)
     mask = (col["sample"] > 0.5) & (col["engaged"] > 0.5)
     k = np.flatnonzero(mask)[: exp.samples]
     if len(k) < exp.samples:
@@ -383,11 +436,15 @@ def score_csv(path: Path, exp: Export) -> tuple[Metrics, dict]:
     m = metrics_from_trace(e, col["u_deg"][k], exp.h,
                            rho=col["rho_deg"][k] if exp.has_funnel else None)
     last = k[-1]
+    if exp.has_funnel:
+        m = dataclasses.replace(m, clamp_samples=round(col["clamps"][last]),
+                                yield_samples=round(col["yields"][last]))
     inside = {"av_deg": col["sum_abs_e"][last] / exp.samples,
-              "acc_deg2_s": col["sum_u2"][last] * exp.h}
+              "acc_deg2_s": col["sum_u2"][last] * exp.h,
+              "trim_elevator_deg": col["u_op_deg"][k[0]]}
     return m, inside
 
 
 def write_score(path: Path, exp: Export, metrics: Metrics, inside: dict) -> None:
-    """``score.json``: the CSV's metrics and the sums accumulated inside JSBSim."""
-    write_json(path, {"csv": exp.csv_name, "metrics": metrics.to_dict(), "inside_sums": inside})
+    """``score.json``: the CSV's metrics, and the trim elevator and sums found inside JSBSim."""
+    write_json(path, {"csv": exp.csv_name, "metrics": metrics.to_dict(), "inside_jsbsim": inside})

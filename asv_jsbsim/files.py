@@ -44,7 +44,7 @@ __all__ = ["LOCK_FILE", "MANIFEST_FILE", "PARTIALS_FILE", "PARTIAL_SUFFIX", "RES
 
 #: Files whose presence marks a folder as holding earlier results.
 RESULT_MARKERS = ("metrics.json", "reproduction.json", "summary.json", "validation.json",
-                  "results.jsonl", "bench.json", "tuning.json")
+                  "results.jsonl", "bench.json", "tuning.json", "export.json")
 #: The lock file inside a locked output folder (holds the holder's pid, host and command).
 LOCK_FILE = ".asv-jsbsim.lock"
 #: The list of the files the last command wrote in an output folder (relative paths).

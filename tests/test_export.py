@@ -131,6 +131,14 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     assert not [p for p in out.rglob("*") if p.name.endswith(".partial")]
     assert main(["export", str(f), "--out", str(out), "--overwrite", "--run"]) == 0
     assert (out / "score.json").is_file()
+    short = tmp_path / "short.toml"
+    short.write_text('name = "short"\nduration_s = 0.2\n')
+    run = ["run", str(short), "--plant", "reduced", "--rerun", "off", "--out", str(out)]
+    capsys.readouterr()
+    assert main(run) == 2  # another command's results in an export: refused (they mixed)
+    assert "already holds results (export.json)" in capsys.readouterr().err
+    assert main([*run, "--overwrite"]) == 0  # replaces the export's files, copy included
+    assert not (out / "export.json").exists() and not (out / "aircraft").exists()
 
 
 def test_run_stock_cli_flags(tmp_path, monkeypatch):

@@ -172,3 +172,19 @@ def test_the_files_reproduce_says_it_wrote_are_the_files_it_wrote(tmp_path: Path
     n = int(re.search(r"wrote (\d+) files", capsys.readouterr().out).group(1))
     assert n == sum(1 for p in out.rglob("*") if p.is_file() and not p.name.startswith("."))
     assert (out / ".asv-jsbsim-files").is_file()
+
+
+def test_aircraft_root_flag_and_variable_messages(tmp_path: Path, capsys, monkeypatch):
+    """--aircraft-root '' meant the current folder; '~' was not expanded in the flag; an
+    aircraft missing from $ASV_JSBSIM_ROOT's root did not say the variable chose it."""
+    from asv_jsbsim.resources import ROOT_ENV
+
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert main(["--aircraft-root", "", "check", "case1_nominal"]) == 2
+    assert "expected a folder, got an empty string" in capsys.readouterr().err
+    assert main(["--aircraft-root", "~/nothere", "check", "case1_nominal"]) == 2
+    assert f"--aircraft-root {tmp_path / 'nothere'}: no aircraft/" in capsys.readouterr().err
+    (tmp_path / "empty" / "aircraft").mkdir(parents=True)
+    monkeypatch.setenv(ROOT_ENV, str(tmp_path / "empty"))
+    assert main(["check", "case1_nominal"]) == 2
+    assert f"--aircraft-root or ${ROOT_ENV} names this root" in capsys.readouterr().err

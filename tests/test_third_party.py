@@ -353,3 +353,14 @@ def test_an_aircraft_that_already_holds_the_controller_is_refused(tmp_path, caps
     err = capsys.readouterr().err
     assert "already includes the controller system (ladrc_ppc)" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_stock_honours_the_scenarios_outputs(tmp_path, capsys):
+    """[outputs] timeseries = false and figures = false: stock wrote the CSVs anyway."""
+    f = tmp_path / "quiet.toml"
+    f.write_text('name = "quiet"\nduration_s = 0.5\n[outputs]\ntimeseries = false\n'
+                 "figures = false\nrerun = false\n")
+    assert main(["stock", "Concorde", "--scenario", str(f), "--controller", "ladrc",
+                 "--out", str(tmp_path / "o")]) == 0, capsys.readouterr().err
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()
+                  if not p.name.startswith(".")) == ["jsbsim", "metrics.json"]

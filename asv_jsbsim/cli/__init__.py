@@ -17,7 +17,6 @@ import sys
 import threading
 import time
 import traceback
-from pathlib import Path
 
 from .. import __version__
 from ..errors import (
@@ -41,7 +40,7 @@ from . import (
     tune,
     validate,
 )
-from .common import log, use_aircraft_root
+from .common import folder_argument, log, use_aircraft_root
 
 __all__ = ["build_parser", "main"]
 
@@ -63,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="more messages (-v: debug messages and tracebacks of failures)")
     ap.add_argument("-q", "--quiet", action="store_true",
                     help="only warnings and errors (no progress)")
-    ap.add_argument("--aircraft-root", type=Path, default=None, metavar="DIR",
+    ap.add_argument("--aircraft-root", type=folder_argument, default=None, metavar="DIR",
                     help="a JSBSim root folder holding your own aircraft/<name>/ (default: "
                          "$ASV_JSBSIM_ROOT, else the aircraft shipped with the tool)")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -29,6 +29,7 @@ __all__ = [
     "aircraft_fallback",
     "check_file_target",
     "folder",
+    "folder_argument",
     "log",
     "make_telemetry",
     "progress_printer",
@@ -42,13 +43,21 @@ __all__ = [
 
 log = logging.getLogger("asv_jsbsim")
 
+def folder_argument(text: str) -> Path:
+    """A folder argument: ``~`` expanded, an empty string refused (it would mean '.')."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder, got an empty string")
+    return Path(text).expanduser()
+
+
 #: -v/-q accepted after the subcommand too (``asv-jsbsim run x -v``).
 GLOBAL_FLAGS = argparse.ArgumentParser(add_help=False)
 GLOBAL_FLAGS.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
                           help="more messages (-v: debug messages and tracebacks of failures)")
 GLOBAL_FLAGS.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
                           help="only warnings and errors (no progress)")
-GLOBAL_FLAGS.add_argument("--aircraft-root", type=Path, default=argparse.SUPPRESS, metavar="DIR",
+GLOBAL_FLAGS.add_argument("--aircraft-root", type=folder_argument, default=argparse.SUPPRESS,
+                          metavar="DIR",
                           help="a JSBSim root folder holding your own aircraft/<name>/ "
                                "(default: $ASV_JSBSIM_ROOT, else the aircraft shipped with "
                                "the tool)")

@@ -130,7 +130,7 @@ def cmd_stock(args: argparse.Namespace) -> int:
                                           "loop": args.loop, "plant": first.params["plant"],
                                           **res.metrics()})
         written = ["metrics.json"]
-        for name, r in res.results.items():
+        for name, r in res.results.items() if sc.outputs.timeseries else ():
             r.write_csv(out / f"timeseries_{name}.csv")
             written.append(f"timeseries_{name}.csv")
         if sc.outputs.figures:

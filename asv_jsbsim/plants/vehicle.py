@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import VehicleDataError
-from ..resources import jsbsim_root
+from ..resources import ROOT_ENV, jsbsim_root
 from ..units import FT as _FT
 from ..units import LB as _LB
 from ..units import SLUG as _SLUG
@@ -110,8 +110,11 @@ def aircraft_dir(name: str = "asv", root: Path | None = None) -> Path:
     if not xml.is_file():
         known = sorted(d.name for d in base.iterdir() if (d / f"{d.name}.xml").is_file()) \
             if base.is_dir() else []
+        env = os.environ.get(ROOT_ENV, "").strip() if root is None else ""
         raise VehicleDataError(f"aircraft {name!r} not found: no {xml}"
-                               + (f" (known aircraft: {', '.join(known)})" if known else ""))
+                               + (f" (known aircraft: {', '.join(known)})" if known else "")
+                               + (f"; --aircraft-root or ${ROOT_ENV} names this root"
+                                  if env else ""))
     return folder
 
 

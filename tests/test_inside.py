@@ -243,12 +243,12 @@ def test_sensor_effects_need_the_python_loop():
 def test_the_systems_defaults_are_the_python_constants():
     """No second copy: the XML defaults of the metric tolerances and the envelope are those of
     sim.metrics / sim.envelope (asv_jsbsim writes its own before every flight anyway)."""
-    from asv_jsbsim.plants.vehicle import _declared_properties, _parse, aircraft_dir
+    from asv_jsbsim.plants.vehicle import _system_declarations, aircraft_dir
     from asv_jsbsim.sim.envelope import DEFAULT_ENVELOPE
     from asv_jsbsim.sim.inside import metrics_properties
 
     path = aircraft_dir("asv") / "Systems" / "ladrc_metrics.xml"
-    declared = _declared_properties(path, _parse(path))
+    declared = _system_declarations(path)
     for name, value in metrics_properties(DEFAULT_ENVELOPE).items():
         assert declared[name] == value, name
 

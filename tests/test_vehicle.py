@@ -301,3 +301,26 @@ def test_a_symlinked_aircraft_folder_is_found(tmp_path):
     v = load_vehicle(root=tmp_path / "root")
     assert v.m_alpha == load_vehicle().m_alpha
     assert aircraft_dir("asv", tmp_path / "root").resolve() == store.resolve()
+
+
+@pytest.mark.jsbsim
+def test_model_files_are_found_where_jsbsim_looks(tmp_path):
+    """<autopilot file="ap"/> with ap.xml beside the aircraft file, and a <system> kept in the
+    root's systems/ folder: JSBSim loads both (FGModel/FGFCS::FindFullPathName); the reduced
+    model's reader looked only in Systems/ and refused them. The values read are JSBSim's."""
+    from asv_jsbsim.plants.jsbsim.fdm import create_fdm
+    from asv_jsbsim.plants.vehicle import _declared_properties, _parse
+
+    xml = _copy(tmp_path)
+    (tmp_path / "systems").mkdir()
+    (xml.parent / "Systems" / "elevator.xml").rename(tmp_path / "systems" / "elevator.xml")
+    (xml.parent / "ap.xml").write_text('<autopilot name="ap"> <property value="7.5"> '
+                                       "ap/test-value </property> </autopilot>")
+    xml.write_text(xml.read_text().replace('<system file="elevator"/>',
+                                           '<system file="elevator"/>\n<autopilot file="ap"/>'))
+    v = load_vehicle(root=tmp_path)
+    fdm = create_fdm(root=tmp_path)
+    limit = fdm["fcs/elevator-limit-deg"]
+    assert v.elevator_limit_deg == limit == load_vehicle().elevator_limit_deg
+    assert _declared_properties(xml, _parse(xml), xml.parent)["ap/test-value"] == \
+        fdm["ap/test-value"] == 7.5

@@ -172,30 +172,53 @@ def _declare(props: dict[str, float], path: Path, el: ET.Element, *, override: b
             props[name] = number
 
 
-#: The aircraft file's sections in the order JSBSim loads them (FGFDMExec::LoadModel).
+#: The aircraft file's sections in the order JSBSim loads them (FGFDMExec::LoadModel): the
+#: first of each, every <system>.
 _SECTIONS = ("metrics", "mass_balance", "ground_reactions", "external_reactions",
              "buoyant_forces", "propulsion", "system", "autopilot", "flight_control",
              "aerodynamics")
 
 
+def _model_file(path: Path, folder: Path, tag: str, file: str) -> Path:
+    """The file a section's ``file`` attribute names, found where JSBSim looks: the aircraft
+    folder, and for a <system> then its Systems/ and systems/ and the root's systems/
+    (FGModel/FGFCS::FindFullPathName); ``.xml`` added unless given."""
+    _validate_name(file, f"{tag} file")
+    name = file if file.endswith(".xml") else f"{file}.xml"
+    dirs = [folder]
+    if tag == "system":
+        dirs += [folder / "Systems", folder / "systems", folder.parent.parent / "systems"]
+    for d in dirs:
+        if (d / name).is_file():
+            return d / name
+    raise VehicleDataError(f"{path}: {tag} file {file!r} not found (looked in "
+                           f"{', '.join(str(d) for d in dirs)})")
+
+
 def _declared_properties(path: Path, doc: ET.Element, folder: Path) -> dict[str, float]:
-    """The property values JSBSim declares from aircraft file ``path``: its sections in
-    JSBSim's order; a section read from ``Systems/<file>.xml`` declares the file's properties,
+    """The property values JSBSim declares from aircraft file ``path`` (in ``folder``): its
+    sections in JSBSim's order; a section read from a file declares the file's properties,
     then the including element's override them (FGModel::Upload). The first declaration of a
     name wins otherwise, as in JSBSim ("already defined ... will not be overridden")."""
     props: dict[str, float] = {}
     for tag in _SECTIONS:
-        for el in doc.findall(tag):
+        for el in doc.findall(tag) if tag == "system" else [doc.find(tag)]:
+            if el is None:
+                continue
             file = el.get("file")
             if not file:
                 _declare(props, path, el, override=False)
                 continue
-            _validate_name(file, "system file")
-            sys_path = folder / "Systems" / f"{file}.xml"
-            if not sys_path.is_file():
-                raise VehicleDataError(f"{path}: system file {file!r} not found at {sys_path}")
-            _declare(props, sys_path, _parse(sys_path), override=False)
+            model = _model_file(path, folder, tag, file)
+            _declare(props, model, _parse(model), override=False)
             _declare(props, path, el, override=True)
+    return props
+
+
+def _system_declarations(path: Path) -> dict[str, float]:
+    """The property values a system file alone declares (its own defaults)."""
+    props: dict[str, float] = {}
+    _declare(props, path, _parse(path), override=False)
     return props
 
 

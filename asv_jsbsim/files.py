@@ -111,18 +111,14 @@ def _manifest(folder: Path) -> list[str]:
 
 
 def _remove_previous(folder: Path) -> None:
-    """``--overwrite``: delete the files and whole folders the previous command listed (then
-    empty subfolders)."""
+    """``--overwrite``: delete the files the previous command listed (then empty subfolders)."""
     for rel in _manifest(folder):
         f = folder / rel
         if f.is_symlink() or f.resolve().parent != (folder.resolve() / rel).parent:
             continue  # not through a link to another folder
-        if f.is_dir() and f.resolve() != folder.resolve():  # a folder it wrote whole
-            shutil.rmtree(f, ignore_errors=True)
-        elif f.is_file():
-            f.unlink(missing_ok=True)
-        else:
+        if not f.is_file():
             continue
+        f.unlink(missing_ok=True)
         for d in f.parents:
             if d == folder or not d.is_relative_to(folder):
                 break
@@ -134,11 +130,8 @@ def _remove_previous(folder: Path) -> None:
 
 
 def _write_manifest(folder: Path, names: set[str]) -> None:
-    def there(n: str) -> bool:  # a file, or a folder written whole (an aircraft copy)
-        return (folder / n).is_file() or (folder / n).is_dir()
-
-    keep = {n for n in _manifest(folder) if there(n)}  # a resumed study's files
-    names = {n for n in names | keep if there(n)}
+    keep = {n for n in _manifest(folder) if (folder / n).is_file()}  # a resumed study's files
+    names = {n for n in names | keep if (folder / n).is_file()}
     if names:
         with atomic_path(folder / MANIFEST_FILE) as tmp:
             tmp.write_text("".join(f"{n}\n" for n in sorted(names)), encoding="utf-8")
@@ -344,7 +337,9 @@ def replace_folder(src: Path, dest: Path, edit: Callable[[Path], None]) -> None:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    note_written(dest)  # the whole folder: --overwrite removes it
+    for f in dest.rglob("*"):  # its files: --overwrite removes them (and no file added there)
+        if f.is_file() and not f.is_symlink():
+            note_written(f)
 
 
 def remove_partials(folder: Path) -> list[Path]:

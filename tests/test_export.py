@@ -137,8 +137,11 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     capsys.readouterr()
     assert main(run) == 2  # another command's results in an export: refused (they mixed)
     assert "already holds results (export.json)" in capsys.readouterr().err
-    assert main([*run, "--overwrite"]) == 0  # replaces the export's files, copy included
-    assert not (out / "export.json").exists() and not (out / "aircraft").exists()
+    (out / "aircraft" / "asv" / "Systems" / "mine.xml").write_text("<mine/>")  # the user's
+    assert main([*run, "--overwrite"]) == 0  # replaces the export's files, its copy's too
+    assert not (out / "export.json").exists() and not (out / "scripts").exists()
+    assert [p.relative_to(out).as_posix() for p in (out / "aircraft").rglob("*")] == [
+        "aircraft/asv", "aircraft/asv/Systems", "aircraft/asv/Systems/mine.xml"]
 
 
 def test_run_stock_cli_flags(tmp_path, monkeypatch):

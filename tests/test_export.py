@@ -8,6 +8,7 @@ import json
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -282,6 +283,53 @@ exit 1
         run_stock_cli(exp, str(exe))
     assert str(err.value) == (f'{exe} exited with 1: File: Path "./aircraft/asv/ic_x" could '
                               "not be read.")
+    exe = _fake_cli(tmp_path, """cat >&2 <<'E'
+Traceback (most recent call last):
+  File "/venv/bin/jsbsim", line 8, in <module>
+    sys.exit(main())
+             ^^^^^^
+  File "/venv/lib/python3.11/site-packages/jsbsim/script.py", line 221, in main
+    fdm.run_ic()
+  File "_jsbsim.pyx", line 1900, in _jsbsim.FGFDMExec.run_ic
+_jsbsim.LogExceptionError:
+  A proper axis type has NOT been selected. Check your aerodynamics definition.
+E
+exit 1
+""")  # as the wheel's CLI writes it: the message on the line after the exception's name
+    with pytest.raises(JSBSimError) as err:
+        run_stock_cli(exp, str(exe))
+    assert str(err.value) == (f"{exe} exited with 1: A proper axis type has NOT been "
+                              "selected. Check your aerodynamics definition.")
+
+
+def test_an_aircraft_taking_its_engine_from_the_roots_engine_folder_exports(tmp_path,
+                                                                             monkeypatch):
+    """The export copied the aircraft but not its root's engine/: --run failed ("no error
+    message"). The export root holds the engines; the stock CLI's flight equals the tool's."""
+
+
+    from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
+
+    root = tmp_path / "root"
+    shutil.copytree(jsbsim_root() / "aircraft" / "asv", root / "aircraft" / "asv")
+    xml = root / "aircraft" / "asv" / "asv.xml"
+    text, k = re.subn(r'<engine name="throttle-holder">\s*(<electric_engine.*?</electric_engine>)'
+                       r'\s*<thruster name="direct">\s*<direct name="direct"/>',
+                       '<engine file="holder">\n<thruster file="direct">', xml.read_text(),
+                       flags=re.S)
+    assert k == 1
+    xml.write_text(text)
+    (root / "engine").mkdir()
+    (root / "engine" / "holder.xml").write_text(
+        '<electric_engine name="holder"> <power unit="WATTS"> 0 </power> </electric_engine>')
+    (root / "engine" / "direct.xml").write_text('<direct name="direct"/>')
+    monkeypatch.setenv(ROOT_ENV, str(root))
+    sc = load_scenario("case1_nominal").model_copy(update={"duration_s": 0.5})
+    exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
+    assert (tmp_path / "ex" / "engine" / "holder.xml").is_file()
+    metrics, _ = score_csv(run_stock_cli(exp), exp)
+    own = fly(sc, "ladrc_ppc", PlantOptions(kind="jsbsim", loop="jsbsim"), record=False)
+    assert metrics.av_deg == pytest.approx(own.metrics.av_deg, rel=1e-8)
 
 
 _HEAD = "Time," + ",".join(CSV_COLUMNS)

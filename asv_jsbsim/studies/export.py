@@ -3,18 +3,15 @@ with no Python (the loop inside JSBSim, :mod:`asv_jsbsim.sim.inside`), and its C
 with the project's metrics (:func:`score_csv`).
 
 The export folder is a JSBSim root: ``aircraft/asv/`` (a copy of the aircraft, with the
-scenario's command/events system and a reset file at its flight condition), ``scripts/`` (the
-run script and its output definition). The CSV is written in the folder the CLI runs in::
-
-    cd DIR && jsbsim --root . --script scripts/<scenario>.xml      # writes <scenario>.csv
-
-The rate: the script's ``<run dt>`` is the scenario's JSBSim dt, which JSBSim's C++ CLI uses;
-the ``jsbsim`` of the Python wheel replaces it by its own default, 120 Hz, unless given
-``--simulation-rate``, so :meth:`Export.command` passes it, and the script refuses any other
-rate (it stops in its first frame with a message instead of flying the scenario at 120 Hz).
-The script declares the fin's limits and the rotational integrators (set before the trim, as
-in the tool's plant), trims longitudinally (reset file), then in its first frame engages the
-speed hold, sets the perturbations and the controller's and metrics' parameters, and engages.
+scenario's command/events system and a reset file at its flight condition), the source root's
+``engine/`` and ``systems/`` if any, ``scripts/`` (the run script and its output definition).
+The CLI writes the CSV in the folder it runs in (``cd DIR && jsbsim --root . --script
+scripts/<scenario>.xml``). The rate: the C++ CLI uses the script's ``<run dt>``; the wheel's
+``jsbsim`` its default, 120 Hz, unless given ``--simulation-rate`` (:meth:`Export.command`
+passes it; the script stops in its first frame at any other rate). The script declares the
+fin's limits and the rotational integrators (set before the trim, as in the tool's plant),
+trims longitudinally, then in its first frame engages the speed hold, sets the perturbations
+and the controller's and metrics' parameters, and engages.
 """
 
 from __future__ import annotations
@@ -43,7 +40,7 @@ from ..files import (
     write_json,
     write_text,
 )
-from ..plants.jsbsim.fdm import flat_planet_xml
+from ..plants.jsbsim.fdm import SHARED_FOLDERS, flat_planet_xml
 from ..plants.jsbsim.plant import PROPERTY_OF, ROTATIONAL_INTEGRATORS
 from ..plants.jsbsim.system import CONTROLLER_SYSTEM, SCENARIO_SYSTEM, P, include_systems
 from ..plants.vehicle import aircraft_dir
@@ -126,6 +123,7 @@ def _xml_text(text: str) -> str:
 def _outputs(sc: Scenario) -> dict[str, bool]:
     """What an export of ``sc`` (and its stock-CLI run) writes in its folder → is a folder."""
     return {"aircraft": True, f"aircraft/{sc.plant.aircraft}": True, "scripts": True,
+            **dict.fromkeys(SHARED_FOLDERS, True),
             "export.json": False, "score.json": False, f"{sc.name}.csv": False,
             f"scripts/{sc.name}.xml": False, f"scripts/{sc.name}_output.xml": False}
 
@@ -136,13 +134,15 @@ def _earlier_export(sc: Scenario, out: Path) -> list[str]:
 
 
 def _copy_aircraft(src: Path, dest: Path, edit) -> None:
-    """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``:
-    ``dest`` appears only complete."""
+    """Copy the aircraft folder ``src`` to ``dest``, replacing it, after ``edit(copy)``
+    (``dest`` appears only complete), and its root's engines and systems, which it may name."""
     real, source = dest.resolve(), src.resolve()
     if real == source or real.is_relative_to(source) or source.is_relative_to(real):
         raise UsageError(f"the export's copy {dest} would overwrite its source aircraft {src}; "
                          "choose another --out")
     replace_folder(src, dest, edit)
+    for shared in (n for n in SHARED_FOLDERS if (src.parent.parent / n).is_dir()):
+        replace_folder(src.parent.parent / shared, dest.parent.parent / shared, lambda _: None)
 
 
 def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
@@ -161,9 +161,8 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
     if found and not overwrite:
         raise OutputExistsError(f"output folder {out} already holds results ({', '.join(found)})"
                                 "; pass --overwrite to replace them or choose another --out")
-    name = controller or ("ladrc_ppc" if "ladrc_ppc" in sc.controllers else next(
-        iter(sc.controllers)))
-    name = controller_names(sc, [name])[0]
+    default = "ladrc_ppc" if "ladrc_ppc" in sc.controllers else next(iter(sc.controllers))
+    name = controller_names(sc, [controller or default])[0]
     flight = build_flight(sc, name, PlantOptions(kind="jsbsim", loop="jsbsim"))
     for rel, folder in _outputs(sc).items():  # what blocks it, before anything is written
         if ((p := out / rel).exists() or p.is_symlink()) and p.is_dir() != folder:
@@ -186,8 +185,7 @@ def export_scenario(sc: Scenario, controller: str | None, out: Path, *,
 
 def _write(sc: Scenario, name: str, flight, out: Path, csv_name: str) -> Export:
     """The files of :func:`export_scenario`."""
-    plant, ctrl = flight.plant, flight.controller
-    profile = sc.command
+    plant, ctrl, profile = flight.plant, flight.controller, sc.command
     r0 = float(profile.sample(np.zeros(1))[0])
     ctrl.reset(0.0, r0, 0.0)  # the funnel's own check at t = 0
     settings = controller_properties(ctrl, plant.fin_limits(), plant.frames)
@@ -385,9 +383,11 @@ def _failure(stderr: str) -> str:
     """The last meaningful lines of the stock CLI's errors (of a traceback, the message)."""
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     frames = [i for i, ln in enumerate(lines) if re.match(r'\s*File ".*", line \d+', ln)]
-    if frames:
-        lines = [ln for ln in lines[frames[-1] + 1:] if not ln[:1].isspace()] or lines[-1:]
-        lines[0] = re.sub(r"^[\w.]*(?:Error|Exception): ", "", lines[0])
+    if frames:  # the message: from the first unindented line after the last frame on
+        rest = lines[frames[-1] + 1:]
+        start = next((i for i, ln in enumerate(rest) if not ln[:1].isspace()), len(rest) - 1)
+        lines = [re.sub(r"^[\w.]*(?:Error|Exception):\s*", "", ln) for ln in rest[start:]]
+        lines = [ln for ln in lines if ln.strip()]
     return " | ".join(ln.strip() for ln in lines[-3:])[-500:] or "(no error message)"
 
 

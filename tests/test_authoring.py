@@ -118,6 +118,25 @@ def test_init_with_an_aircraft_root_of_ones_own_aircraft_only(tmp_path: Path, ca
     assert main(["check", "qq.toml"]) == 0
 
 
+def test_init_shows_a_problem_of_the_users_own_asv(tmp_path: Path, capsys, monkeypatch):
+    """A user's root with a broken asv (its reset file names an element the tool would
+    ignore): init fell back to the shipped ASV, saying the root had no 'asv'."""
+    import shutil
+
+    from asv_jsbsim.resources import ROOT_ENV, default_jsbsim_root
+
+    asv = tmp_path / "root" / "aircraft" / "asv"
+    shutil.copytree(default_jsbsim_root() / "aircraft" / "asv", asv)
+    reset = asv / "cruise_12km.xml"
+    reset.write_text(reset.read_text().replace("</initialize>", "<mach> 3 </mach></initialize>"))
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(ROOT_ENV, str(tmp_path / "root"))
+    assert main(["init", "qq"]) == 2
+    err = capsys.readouterr().err
+    assert "<mach> is not used by this tool" in err and "has no 'asv'" not in err
+    assert not (tmp_path / "qq.toml").exists()
+
+
 def test_init_with_a_file_name_writes_that_file(tmp_path: Path, monkeypatch):
     """`init mine.toml` writes mine.toml named "mine" (it wrote mine.toml.toml)."""
     monkeypatch.chdir(tmp_path)

@@ -278,17 +278,45 @@ def test_reset_angles_without_a_unit_are_read_in_jsbsims_units(tmp_path):
 
 @pytest.mark.parametrize("element, says", [
     ('<phi unit="DEG"> 5 </phi>', "<phi> must be 0"),
-    ("<theta> 0.1 </theta>", "<theta> must be 0"),
+    ('<ubody unit="FT/SEC"> 100 </ubody>', "<ubody> must be 0"),
+    ("<hwind> 20 </hwind>", "<hwind> must be 0"),
     ('<mach> 3 </mach>', "<mach> is not used by this tool"),
-    ('<ubody unit="FT/SEC"> 100 </ubody>', "<ubody> is not used by this tool"),
+    ('<altitudeAGL unit="FT"> 100 </altitudeAGL>', "<altitudeAGL> is not used by this tool"),
 ])
 def test_reset_elements_the_tool_would_ignore_are_refused(tmp_path, element, says):
-    """A bank angle or a Mach number in the reset file was silently ignored (the tool flies the
-    trimmed level flight at altitudeMSL and vt)."""
+    """A bank angle, a body velocity, a wind or a Mach number in the reset file was silently
+    ignored (the tool flies the trimmed level flight at altitudeMSL and vt)."""
     reset = _copy(tmp_path).parent / "cruise_12km.xml"
     reset.write_text(reset.read_text().replace("</initialize>", element + "\n</initialize>"))
     with pytest.raises(VehicleDataError, match=re.escape(says)):
         load_reset(root=tmp_path)
+
+
+@pytest.mark.jsbsim
+def test_common_reset_file_elements_are_accepted_and_latitude_type_honoured(tmp_path):
+    """Elements usual in JSBSim reset files that change nothing here are accepted (terrain
+    elevation, zero velocities and winds, θ and α, which the trim sets), and a latitude without
+    type="geod" is geocentric as in JSBSim (the tool set it as geodetic)."""
+    import jsbsim
+
+    from asv_jsbsim.plants.jsbsim.fdm import create_fdm, set_cruise_ic
+
+    reset = _copy(tmp_path).parent / "cruise_12km.xml"
+    text = reset.read_text().replace('<latitude unit="DEG"> 0.0 </latitude>',
+                                     '<latitude unit="DEG"> 45.0 </latitude>')
+    reset.write_text(text.replace("</initialize>", '<elevation unit="FT"> 120 </elevation>\n'
+                                  "<ubody> 0 </ubody> <hwind> 0 </hwind> <theta> 0.02 </theta>\n"
+                                  "<alpha> 1.5 </alpha>\n</initialize>"))
+    assert load_reset(root=tmp_path).latitude_geodetic is False
+    ours = create_fdm(root=tmp_path)
+    set_cruise_ic(ours, root=tmp_path)
+    ref = jsbsim.FGFDMExec(str(tmp_path))
+    ref.load_model("asv")
+    assert ref.load_ic("cruise_12km", True)
+    ref.run_ic()
+    for prop in ("position/lat-gc-deg", "position/lat-geod-deg"):
+        assert ours[prop] == pytest.approx(ref[prop], abs=1e-9), prop
+    assert ours["position/lat-gc-deg"] == pytest.approx(45.0, abs=1e-9)
 
 
 def test_a_symlinked_aircraft_folder_is_found(tmp_path):

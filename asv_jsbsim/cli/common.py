@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import sys
 import time
 from collections.abc import Callable
@@ -181,18 +182,19 @@ def with_loop(sc: Scenario, loop: str | None, plant: str | None = None) -> Scena
 
 
 def aircraft_fallback(load: Callable[[], T]) -> tuple[T, bool]:
-    """``load()`` (reads a scenario); if it fails only because the user's aircraft root
-    (--aircraft-root, $ASV_JSBSIM_ROOT) lacks the scenario's aircraft, ``load()`` again against
-    the shipped aircraft. Returns (result, whether it fell back), for commands that do not fly
-    the scenario's aircraft (``stock``) or only write a file (``init``)."""
+    """``load()`` (reads a scenario); if it fails because the user's aircraft root
+    (--aircraft-root, $ASV_JSBSIM_ROOT) has no folder of the scenario's aircraft, ``load()``
+    again against the shipped aircraft. Returns (result, whether it fell back), for commands
+    that do not fly the scenario's aircraft (``stock``) or only write a file (``init``)."""
     from ..resources import ROOT_ENV, shipped_aircraft
 
     try:
         return load(), False
     except ScenarioError as err:
+        missing = re.compile(r"plant\.aircraft: aircraft '[^']+' not found: ")
         if not os.environ.get(ROOT_ENV, "").strip() or not any(
-                p.startswith("plant.aircraft:") for p in err.problems):
-            raise
+                missing.match(p) for p in err.problems):
+            raise  # another problem (a broken aircraft of the user's) is the user's to see
     with shipped_aircraft():
         return load(), True
 

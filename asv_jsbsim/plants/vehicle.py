@@ -89,6 +89,7 @@ class ResetPoint:
     psi_deg: float
     latitude_deg: float
     longitude_deg: float
+    latitude_geodetic: bool = False  # JSBSim: geocentric unless type="geod"
 
 
 def _validate_name(name: str, what: str) -> None:
@@ -225,9 +226,12 @@ def _system_declarations(path: Path) -> dict[str, float]:
 #: A reset file's angles without a unit attribute: JSBSim reads them in these units.
 _ANGLE_UNIT = {"gamma": "DEG", "alpha": "DEG", "beta": "DEG", "psi": "RAD", "phi": "RAD",
                "theta": "RAD", "latitude": "RAD", "longitude": "RAD"}
-_ZERO_ANGLES = ("phi", "theta", "alpha", "beta")
-_RESET_ELEMENTS = {"latitude", "longitude", "altitudeMSL", "vt", "gamma", "psi", *_ZERO_ANGLES,
-                   "running", "trim"}
+#: Reset file elements read, or harmless (the trim sets α and θ; the terrain is far below).
+_RESET_USED = {"latitude", "longitude", "altitudeMSL", "vt", "gamma", "psi", "running", "trim",
+               "theta", "alpha", "elevation", "winddir"}
+#: Elements the tool's level, wings-level, calm-air start holds at 0: only 0 is accepted.
+_RESET_ZERO = {"phi", "beta", "ubody", "vbody", "wbody", "vnorth", "veast", "vdown", "vwind",
+               "hwind", "xwind"}
 
 
 def load_reset(
@@ -256,12 +260,10 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
         raise VehicleDataError(f"{path}: missing element <altitudeMSL>")
     vt = _element(path, doc, "vt")
     for el in doc:
-        if not isinstance(el.tag, str):
-            continue  # a comment
-        if el.tag in _ZERO_ANGLES and _number(path, el, _ANGLE, _ANGLE_UNIT[el.tag]) != 0:
-            raise VehicleDataError(f"{path}: <{el.tag}> must be 0: the tool flies trimmed level "
-                                   "wings-level flight (the trim sets α and θ)")
-        if el.tag not in _RESET_ELEMENTS:
+        if el.tag in _RESET_ZERO and _float(path, el) != 0:
+            raise VehicleDataError(f"{path}: <{el.tag}> must be 0: the tool starts a trimmed, "
+                                   "wings-level flight in calm air")
+        if el.tag not in _RESET_USED | _RESET_ZERO:
             raise VehicleDataError(
                 f"{path}: <{el.tag}> is not used by this tool (it flies the trimmed flight at "
                 "<altitudeMSL> and <vt>, heading <psi>, climbing at <gamma>, from <latitude>, "
@@ -279,7 +281,16 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
         psi_deg=angle("psi"),
         latitude_deg=angle("latitude"),
         longitude_deg=angle("longitude"),
+        latitude_geodetic=doc.find("latitude") is not None
+        and doc.find("latitude").get("type") in ("geod", "geodetic"),
     )
+
+
+def _float(path: Path, el: ET.Element) -> float:
+    try:
+        return float((el.text or "").strip())
+    except ValueError:
+        raise VehicleDataError(f"{path}: <{el.tag}> is not a number: {el.text!r}") from None
 
 
 def load_vehicle(

@@ -282,12 +282,12 @@ def set_cruise_ic(
     ic = Properties(
         fdm,
         [
-            "ic/lat-geod-deg", "ic/long-gc-deg", "ic/h-sl-ft", "ic/psi-true-deg",
+            "ic/lat-geod-deg", "ic/lat-gc-deg", "ic/long-gc-deg", "ic/h-sl-ft", "ic/psi-true-deg",
             "ic/phi-deg", "ic/beta-deg", "ic/alpha-deg", "ic/vt-fps", "ic/gamma-deg",
             "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec",
         ],
     )  # fmt: skip
-    ic["ic/lat-geod-deg"] = point.latitude_deg
+    ic["ic/lat-geod-deg" if point.latitude_geodetic else "ic/lat-gc-deg"] = point.latitude_deg
     ic["ic/long-gc-deg"] = point.longitude_deg
     ic["ic/h-sl-ft"] = h / FT
     ic["ic/psi-true-deg"] = point.psi_deg

@@ -28,17 +28,10 @@ def test_run_reduced_writes_metrics_timeseries_and_figures(tmp_path: Path, capsy
     for k in ("ct_s", "av_deg", "sd_deg", "acc_deg2_s", "acc_rad2_s"):
         assert k in m["ladrc_ppc"]
     assert "provenance" in m and m["provenance"]["versions"]["jsbsim"]
-    import hashlib
+    from asv_jsbsim.plants.vehicle import aircraft_dir, aircraft_record
 
-    from asv_jsbsim.plants.vehicle import aircraft_dir
-
-    folder = aircraft_dir("asv")  # the digest, recomputed here from the files themselves
-    h = hashlib.sha256()
-    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
-        h.update(f.relative_to(folder).as_posix().encode() + b"\0"
-                 + hashlib.sha256(f.read_bytes()).digest())
-    assert m["provenance"]["aircraft"] == {"name": "asv", "folder": str(folder),
-                                           "sha256": h.hexdigest()}
+    assert m["provenance"]["aircraft"] == aircraft_record("asv")
+    assert m["provenance"]["aircraft"]["folder"] == str(aircraft_dir("asv"))
     cols = ("t_s", "command_deg", "theta_deg", "alpha_deg", "q_deg_s", "u_cmd_deg",
             "u_applied_deg", "z1_deg", "z2_deg_s", "z3_deg_s2", "f_true_deg_s2", "rho_deg")
     pd = pytest.importorskip("pandas")
@@ -172,6 +165,31 @@ def test_the_files_reproduce_says_it_wrote_are_the_files_it_wrote(tmp_path: Path
     n = int(re.search(r"wrote (\d+) files", capsys.readouterr().out).group(1))
     assert n == sum(1 for p in out.rglob("*") if p.is_file() and not p.name.startswith("."))
     assert (out / ".asv-jsbsim-files").is_file()
+
+
+def test_the_aircraft_digest_follows_the_data_jsbsim_reads(tmp_path: Path):
+    """The digest a result and a resumed study carry changes with an XML file of the aircraft
+    or its root's engine/, not with an editor's swap file or a .git folder."""
+    import shutil
+
+    from asv_jsbsim.plants.vehicle import aircraft_record
+    from asv_jsbsim.resources import default_jsbsim_root
+
+    folder = tmp_path / "aircraft" / "asv"
+    shutil.copytree(default_jsbsim_root() / "aircraft" / "asv", folder)
+    first = aircraft_record("asv", tmp_path)["sha256"]
+    assert first == aircraft_record("asv", default_jsbsim_root())["sha256"]  # content, not path
+    (folder / ".asv.xml.swp").write_bytes(b"vim")
+    (folder / ".git").mkdir()
+    (folder / ".git" / "HEAD").write_text("ref")
+    assert aircraft_record("asv", tmp_path)["sha256"] == first
+    (tmp_path / "engine").mkdir()
+    (tmp_path / "engine" / "e.xml").write_text("<e/>")
+    second = aircraft_record("asv", tmp_path)["sha256"]
+    assert second != first
+    xml = folder / "Systems" / "elevator.xml"
+    xml.write_text(xml.read_text() + " ")
+    assert aircraft_record("asv", tmp_path)["sha256"] not in (first, second)
 
 
 def test_aircraft_root_flag_and_variable_messages(tmp_path: Path, capsys, monkeypatch):

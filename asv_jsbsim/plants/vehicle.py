@@ -317,14 +317,21 @@ def load_vehicle(
 
 
 def aircraft_record(name: str = "asv", root: Path | None = None) -> dict[str, str]:
-    """``{name, folder, sha256}`` of the aircraft a result was flown with: the SHA-256 of
-    every file below its folder (relative paths and contents), so a result says which data
-    made it and a resumed study can refuse an edited aircraft."""
+    """``{name, folder, sha256}`` of the aircraft a result was flown with: the SHA-256 of its
+    XML files (below its folder, and in its root's engine/ and systems/, which JSBSim may
+    load; relative paths and contents; an editor's swap file or a .git folder do not count),
+    so a result says which data made it and a resumed study can refuse an edited aircraft."""
     folder = aircraft_dir(name, root)
+    base = folder.parent.parent
+    files = [*folder.rglob("*.xml"), *(f for d in ("engine", "systems")
+                                      for f in (base / d).glob("*.xml"))]
     h = hashlib.sha256()
-    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
-        h.update(f.relative_to(folder).as_posix().encode() + b"\0")
-        h.update(hashlib.sha256(f.read_bytes()).digest())
+    for f in sorted(files):
+        try:
+            data = f.read_bytes()
+        except OSError as err:
+            raise VehicleDataError(f"cannot read {f}: {err.strerror or err}") from None
+        h.update(f.relative_to(base).as_posix().encode() + b"\0" + hashlib.sha256(data).digest())
     return {"name": name, "folder": str(folder), "sha256": h.hexdigest()}
 
 

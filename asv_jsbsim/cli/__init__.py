@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     _configure_logging(args.verbose, args.quiet)
     previous = _on_signals()
     try:
-        use_aircraft_root(args.aircraft_root)
+        use_aircraft_root(args.aircraft_root, announce=args.command != "stock")
         return int(args.func(args))
     except Terminated:
         print(f"\nasv-jsbsim {args.command}: terminated (SIGTERM); the files it had completed "

@@ -64,8 +64,9 @@ GLOBAL_FLAGS.add_argument("--aircraft-root", type=folder_argument, default=argpa
                                "the tool)")
 
 
-def use_aircraft_root(root: Path | None) -> None:
-    """Make ``root`` the JSBSim root of this process and of the worker processes it starts."""
+def use_aircraft_root(root: Path | None, *, announce: bool = True) -> None:
+    """Make ``root`` the JSBSim root of this process and of the worker processes it starts;
+    ``announce`` a root other than the shipped one (stock flies from --source instead)."""
     from ..resources import ROOT_ENV, jsbsim_root
 
     if root is not None:
@@ -73,7 +74,7 @@ def use_aircraft_root(root: Path | None) -> None:
             raise UsageError(f"--aircraft-root {root}: no aircraft/ folder in it (a JSBSim root "
                              "holds aircraft/<name>/<name>.xml)")
         os.environ[ROOT_ENV] = str(root.resolve())
-    if os.environ.get(ROOT_ENV, "").strip():  # a forgotten variable changes every result
+    if announce and os.environ.get(ROOT_ENV, "").strip():  # a forgotten variable changes all
         log.info(f"aircraft from {jsbsim_root()} (--aircraft-root or ${ROOT_ENV})")
 
 

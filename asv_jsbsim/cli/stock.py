@@ -32,6 +32,7 @@ from .common import (
     add_telemetry_flags,
     aircraft_fallback,
     close_after_failure,
+    folder_argument,
     log,
     make_telemetry,
     scenario_and_controllers,
@@ -72,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "sample period)")
     p.add_argument("--loop", choices=["jsbsim", "python"], default="jsbsim",
                    help="where the loop runs (default jsbsim)")
-    p.add_argument("--source", type=Path, default=None, metavar="ROOT",
+    p.add_argument("--source", type=folder_argument, default=None, metavar="ROOT",
                    help="JSBSim root holding the aircraft (default: the jsbsim wheel's; "
                         "--aircraft-root names your own ASV, not this)")
     w = p.add_argument_group("wiring into the host (defaults: the tested aircraft's)")

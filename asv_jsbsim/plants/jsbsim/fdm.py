@@ -316,8 +316,9 @@ def run_ic(fdm: jsbsim.FGFDMExec) -> None:
         except jsbsim.BaseError as exc:
             found = _MISSING.search(str(exc))
             if found is None or found.group(1) in missing:
+                also = f" (and {', '.join(missing)} do not exist)" if missing else ""
                 raise JSBSimError("JSBSim cannot initialise this aircraft: "
-                                  + " ".join(str(exc).split())) from None
+                                  + " ".join(str(exc).split()) + also) from None
             missing.append(found.group(1))
             fdm.get_property_manager().get_node(found.group(1), True)
             continue
@@ -325,7 +326,7 @@ def run_ic(fdm: jsbsim.FGFDMExec) -> None:
             raise JSBSimError("JSBSim run_ic() failed")
         break
     if missing:
-        where = _read_at(Path(fdm.get_root_dir()) / "aircraft", missing[0])
+        where = _read_at(Path(fdm.get_full_aircraft_path()), missing[0])
         raise JSBSimError(
             f"JSBSim cannot initialise this aircraft: {', '.join(missing)} "
             f"{'does' if len(missing) == 1 else 'do'} not exist{where}; nothing defines "

@@ -116,8 +116,8 @@ def test_export_escapes_names_and_descriptions(tmp_path, monkeypatch, capsys):
 
 
 def test_export_into_an_earlier_export(tmp_path, capsys):
-    """Without --overwrite: refused (exit 2, naming --overwrite); with it: a clean replacement
-    of the aircraft copy and scripts, no stale CSV or score."""
+    """Without --overwrite: refused (exit 2, naming --overwrite); with it: the aircraft copy
+    and scripts replaced, no stale CSV or score, a file the user added to the copy kept."""
     f, out = _awkward_toml(tmp_path, name='"again"', description='"plain"'), tmp_path / "ex"
     assert main(["export", str(f), "--out", str(out), "--run"]) == 0
     capsys.readouterr()
@@ -125,7 +125,7 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err
     (out / "aircraft" / "asv" / "stale.xml").write_text("<x/>")
     assert main(["export", str(f), "--out", str(out), "--overwrite"]) == 0
-    assert not (out / "aircraft" / "asv" / "stale.xml").exists()
+    assert (out / "aircraft" / "asv" / "stale.xml").read_text() == "<x/>"
     assert not (out / "score.json").exists() and not (out / "again.csv").exists()
     assert (out / "aircraft" / "asv" / "ic_again.xml").is_file()
     assert (out / "scripts" / "again.xml").is_file()
@@ -141,8 +141,9 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     (out / "aircraft" / "asv" / "Systems" / "mine.xml").write_text("<mine/>")  # the user's
     assert main([*run, "--overwrite"]) == 0  # replaces the export's files, its copy's too
     assert not (out / "export.json").exists() and not (out / "scripts").exists()
-    assert [p.relative_to(out).as_posix() for p in (out / "aircraft").rglob("*")] == [
-        "aircraft/asv", "aircraft/asv/Systems", "aircraft/asv/Systems/mine.xml"]
+    assert sorted(p.relative_to(out).as_posix() for p in (out / "aircraft").rglob("*")) == [
+        "aircraft/asv", "aircraft/asv/Systems", "aircraft/asv/Systems/mine.xml",
+        "aircraft/asv/stale.xml"]
 
 
 def test_run_stock_cli_flags(tmp_path, monkeypatch):
@@ -401,3 +402,16 @@ def test_a_blocked_export_leaves_nothing_behind(tmp_path, capsys, monkeypatch):
     assert main(["export", "case1_nominal", "--out", str(out2)]) == 2
     assert "No space left on device" in capsys.readouterr().err
     assert not out2.exists()  # the aircraft copy and scripts, then the folder it created
+
+
+def test_the_stock_clis_first_cause_is_reported(tmp_path):
+    """A system file missing from the export: the wheel's CLI logs "Could not open file" on
+    stdout and its traceback names a later consequence (no axis type); the message gives the
+    cause and where first."""
+    sc = load_scenario("case1_nominal").model_copy(update={"duration_s": 0.2})
+    exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
+    (tmp_path / "ex" / "aircraft" / "asv" / "Systems" / "elevator.xml").unlink()
+    with pytest.raises(JSBSimError) as err:
+        run_stock_cli(exp)
+    assert str(err.value).split(": ", 1)[1].startswith(
+        "Could not open file: elevator (In file ./aircraft/asv/asv.xml: line ")

@@ -79,7 +79,7 @@ def test_bad_reset_and_missing_aircraft():
     with pytest.raises(VehicleDataError, match="invalid reset file name"):
         load_vehicle(reset="../cruise_12km")
     with pytest.raises(VehicleDataError,
-                       match=r"aircraft 'nope' not found: no .*nope\.xml \(known aircraft: asv"):
+                       match=r"aircraft 'nope' not found: no folder .*nope \(known aircraft: asv"):
         load_vehicle("nope")
     with pytest.raises(VehicleDataError, match=r"reset file not found: .*missing\.xml"):
         load_reset("missing")
@@ -282,12 +282,18 @@ def test_reset_angles_without_a_unit_are_read_in_jsbsims_units(tmp_path):
     ("<hwind> 20 </hwind>", "<hwind> must be 0"),
     ('<mach> 3 </mach>', "<mach> is not used by this tool"),
     ('<altitudeAGL unit="FT"> 100 </altitudeAGL>', "<altitudeAGL> is not used by this tool"),
+    ('<phi unit="BOGUS"> 0 </phi>', "<phi> has unsupported unit 'BOGUS'"),
+    ("<theta> x </theta>", "<theta> is not a number"),
+    ('<elevation unit="M"> 12500 </elevation>', "<elevation> (the terrain) is not below"),
+    ('<latitude unit="DEG" type="geod"> 95 </latitude>', "<latitude> outside -90 to 90 deg"),
 ])
 def test_reset_elements_the_tool_would_ignore_are_refused(tmp_path, element, says):
     """A bank angle, a body velocity, a wind or a Mach number in the reset file was silently
     ignored (the tool flies the trimmed level flight at altitudeMSL and vt)."""
     reset = _copy(tmp_path).parent / "cruise_12km.xml"
-    reset.write_text(reset.read_text().replace("</initialize>", element + "\n</initialize>"))
+    tag = re.match(r"<(\w+)", element).group(1)  # in place of the file's own, if any
+    text = re.sub(rf"<{tag}\b[^>]*>[^<]*</{tag}>", "", reset.read_text())
+    reset.write_text(text.replace("</initialize>", element + "\n</initialize>"))
     with pytest.raises(VehicleDataError, match=re.escape(says)):
         load_reset(root=tmp_path)
 

@@ -192,7 +192,7 @@ def aircraft_fallback(load: Callable[[], T]) -> tuple[T, bool]:
     try:
         return load(), False
     except ScenarioError as err:
-        missing = re.compile(r"plant\.aircraft: aircraft '[^']+' not found: ")
+        missing = re.compile(r"plant\.aircraft: aircraft '[^']+' not found: no folder ")
         if not os.environ.get(ROOT_ENV, "").strip() or not any(
                 missing.match(p) for p in err.problems):
             raise  # another problem (a broken aircraft of the user's) is the user's to see

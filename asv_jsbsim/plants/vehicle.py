@@ -112,7 +112,8 @@ def aircraft_dir(name: str = "asv", root: Path | None = None) -> Path:
         known = sorted(d.name for d in base.iterdir() if (d / f"{d.name}.xml").is_file()) \
             if base.is_dir() else []
         env = os.environ.get(ROOT_ENV, "").strip() if root is None else ""
-        raise VehicleDataError(f"aircraft {name!r} not found: no {xml}"
+        raise VehicleDataError(f"aircraft {name!r} not found: no "
+                               + (str(xml) if folder.is_dir() else f"folder {folder}")
                                + (f" (known aircraft: {', '.join(known)})" if known else "")
                                + (f"; --aircraft-root or ${ROOT_ENV} names this root"
                                   if env else ""))
@@ -180,15 +181,15 @@ _SECTIONS = ("metrics", "mass_balance", "ground_reactions", "external_reactions"
              "aerodynamics")
 
 
-def _model_file(path: Path, folder: Path, tag: str, file: str) -> Path:
+def _model_file(path: Path, folder: Path, base: Path, tag: str, file: str) -> Path:
     """The file a section's ``file`` attribute names, found where JSBSim looks: the aircraft
     folder, and for a <system> then its Systems/ and systems/ and the root's systems/
-    (FGModel/FGFCS::FindFullPathName); ``.xml`` added unless given."""
+    (FGModel/FGFCS::FindFullPathName; ``base`` is the root); ``.xml`` added unless given."""
     _validate_name(file, f"{tag} file")
     name = file if file.endswith(".xml") else f"{file}.xml"
     dirs = [folder]
     if tag == "system":
-        dirs += [folder / "Systems", folder / "systems", folder.parent.parent / "systems"]
+        dirs += [folder / "Systems", folder / "systems", base / "systems"]
     for d in dirs:
         if (d / name).is_file():
             return d / name
@@ -196,8 +197,10 @@ def _model_file(path: Path, folder: Path, tag: str, file: str) -> Path:
                            f"{', '.join(str(d) for d in dirs)})")
 
 
-def _declared_properties(path: Path, doc: ET.Element, folder: Path) -> dict[str, float]:
-    """The property values JSBSim declares from aircraft file ``path`` (in ``folder``): its
+def _declared_properties(path: Path, doc: ET.Element, folder: Path,
+                         base: Path | None = None) -> dict[str, float]:
+    """The property values JSBSim declares from aircraft file ``path`` (in ``folder``, of the
+    root ``base``, default the folder's grandparent): its
     sections in JSBSim's order; a section read from a file declares the file's properties,
     then the including element's override them (FGModel::Upload). The first declaration of a
     name wins otherwise, as in JSBSim ("already defined ... will not be overridden")."""
@@ -210,7 +213,7 @@ def _declared_properties(path: Path, doc: ET.Element, folder: Path) -> dict[str,
             if not file:
                 _declare(props, path, el, override=False)
                 continue
-            model = _model_file(path, folder, tag, file)
+            model = _model_file(path, folder, base or folder.parent.parent, tag, file)
             _declare(props, model, _parse(model), override=False)
             _declare(props, path, el, override=True)
     return props
@@ -224,8 +227,8 @@ def _system_declarations(path: Path) -> dict[str, float]:
 
 
 #: A reset file's angles without a unit attribute: JSBSim reads them in these units.
-_ANGLE_UNIT = {"gamma": "DEG", "alpha": "DEG", "beta": "DEG", "psi": "RAD", "phi": "RAD",
-               "theta": "RAD", "latitude": "RAD", "longitude": "RAD"}
+_ANGLE_UNIT = {"gamma": "DEG", "winddir": "DEG", "alpha": "DEG", "beta": "DEG", "psi": "RAD",
+               "phi": "RAD", "theta": "RAD", "latitude": "RAD", "longitude": "RAD"}
 #: Reset file elements read, or harmless (the trim sets α and θ; the terrain is far below).
 _RESET_USED = {"latitude", "longitude", "altitudeMSL", "vt", "gamma", "psi", "running", "trim",
                "theta", "alpha", "elevation", "winddir"}
@@ -260,9 +263,11 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
         raise VehicleDataError(f"{path}: missing element <altitudeMSL>")
     vt = _element(path, doc, "vt")
     for el in doc:
-        if el.tag in _RESET_ZERO and _float(path, el) != 0:
+        if el.tag in _RESET_ZERO and _reset_number(path, el) != 0:
             raise VehicleDataError(f"{path}: <{el.tag}> must be 0: the tool starts a trimmed, "
                                    "wings-level flight in calm air")
+        if el.tag in _RESET_USED - {"running", "trim"}:
+            _reset_number(path, el)  # a number in a known unit, as JSBSim requires
         if el.tag not in _RESET_USED | _RESET_ZERO:
             raise VehicleDataError(
                 f"{path}: <{el.tag}> is not used by this tool (it flies the trimmed flight at "
@@ -273,9 +278,15 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
         el = doc.find(tag)
         return 0.0 if el is None else _number(path, el, _ANGLE, _ANGLE_UNIT[tag])
 
+    altitude_m = _number(path, alt, _LENGTH, "FT")
+    terrain = doc.find("elevation")
+    if terrain is not None and _reset_number(path, terrain) >= altitude_m:
+        raise VehicleDataError(f"{path}: <elevation> (the terrain) is not below <altitudeMSL>")
+    if abs(angle("latitude")) > 90:
+        raise VehicleDataError(f"{path}: <latitude> outside -90 to 90 deg")
     return ResetPoint(
         name=reset,
-        altitude_m=_number(path, alt, _LENGTH, "FT"),
+        altitude_m=altitude_m,
         speed_mps=_number(path, vt, _SPEED, "KTS"),
         gamma_deg=angle("gamma"),
         psi_deg=angle("psi"),
@@ -286,11 +297,15 @@ def _load_reset(path: Path, reset: str, mtime_ns: int, size: int) -> ResetPoint:
     )
 
 
-def _float(path: Path, el: ET.Element) -> float:
-    try:
-        return float((el.text or "").strip())
-    except ValueError:
-        raise VehicleDataError(f"{path}: <{el.tag}> is not a number: {el.text!r}") from None
+def _reset_number(path: Path, el: ET.Element) -> float:
+    """A reset file element's value in the tool's units (deg, m, m/s; JSBSim's default units
+    without a unit attribute)."""
+    if el.tag in _ANGLE_UNIT:
+        return _number(path, el, _ANGLE, _ANGLE_UNIT[el.tag])
+    if el.tag in ("altitudeMSL", "elevation"):
+        return _number(path, el, _LENGTH, "FT")
+    return _number(path, el, _SPEED, "KTS" if el.tag in ("vt", "vwind", "hwind", "xwind")
+                   else "FT/SEC")
 
 
 def load_vehicle(
@@ -305,8 +320,11 @@ def load_vehicle(
     Monte Carlo that builds a plant per run does not re-read the XML.
     """
     folder = aircraft_dir(name, root)
+    base = Path(root) if root is not None else jsbsim_root()
+    versions = (file_versions(folder), file_versions(folder / "systems"),
+                file_versions(base / "systems"))
     try:
-        return _load_vehicle(folder, name, root, reset, file_versions(folder))
+        return _load_vehicle(folder, name, root, reset, versions)
     except VehicleDataError as err:
         if name == "asv":
             raise
@@ -322,7 +340,7 @@ def aircraft_record(name: str = "asv", root: Path | None = None) -> dict[str, st
     load; relative paths and contents; an editor's swap file or a .git folder do not count),
     so a result says which data made it and a resumed study can refuse an edited aircraft."""
     folder = aircraft_dir(name, root)
-    base = folder.parent.parent
+    base = Path(root) if root is not None else jsbsim_root()
     files = [*folder.rglob("*.xml"), *(f for d in ("engine", "systems")
                                       for f in (base / d).glob("*.xml"))]
     h = hashlib.sha256()
@@ -331,7 +349,8 @@ def aircraft_record(name: str = "asv", root: Path | None = None) -> dict[str, st
             data = f.read_bytes()
         except OSError as err:
             raise VehicleDataError(f"cannot read {f}: {err.strerror or err}") from None
-        h.update(f.relative_to(base).as_posix().encode() + b"\0" + hashlib.sha256(data).digest())
+        rel = f.relative_to(folder if f.is_relative_to(folder) else base).as_posix()
+        h.update(rel.encode() + b"\0" + hashlib.sha256(data).digest())
     return {"name": name, "folder": str(folder), "sha256": h.hexdigest()}
 
 
@@ -351,7 +370,8 @@ def _load_vehicle(folder: Path, name: str, root: Path | None, reset: str,
     if doc.tag != "fdm_config":
         raise VehicleDataError(f"{path}: root element is <{doc.tag}>, expected <fdm_config>")
 
-    props = _declared_properties(path, doc, folder)
+    props = _declared_properties(path, doc, folder, Path(root) if root is not None
+                                 else jsbsim_root())
 
     def prop(pname: str) -> float:
         if pname not in props:

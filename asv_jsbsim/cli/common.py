@@ -44,6 +44,7 @@ __all__ = [
 
 log = logging.getLogger("asv_jsbsim")
 
+
 def folder_argument(text: str) -> Path:
     """A folder argument: ``~`` expanded, an empty string refused (it would mean '.')."""
     if not text.strip():

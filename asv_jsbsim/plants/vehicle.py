@@ -200,10 +200,10 @@ def _model_file(path: Path, folder: Path, base: Path, tag: str, file: str) -> Pa
 def _declared_properties(path: Path, doc: ET.Element, folder: Path,
                          base: Path | None = None) -> dict[str, float]:
     """The property values JSBSim declares from aircraft file ``path`` (in ``folder``, of the
-    root ``base``, default the folder's grandparent): its
-    sections in JSBSim's order; a section read from a file declares the file's properties,
-    then the including element's override them (FGModel::Upload). The first declaration of a
-    name wins otherwise, as in JSBSim ("already defined ... will not be overridden")."""
+    root ``base``, default the folder's grandparent): its sections in JSBSim's order; a
+    section read from a file declares the file's properties, then the including element's
+    override them (FGModel::Upload). The first declaration of a name wins otherwise, as in
+    JSBSim ("already defined ... will not be overridden")."""
     props: dict[str, float] = {}
     for tag in _SECTIONS:
         for el in doc.findall(tag) if tag == "system" else [doc.find(tag)]:

@@ -126,3 +126,27 @@ def test_only_inside_the_chosen_loop_narrows_it(no_bench):
     assert main(["bench", "--loop", "jsbsim", "--only", "inside"]) == 0
     assert main(["bench", "--loop", "python"]) == 0
     assert no_bench == [["inside"], ["loop", "reduced", "jsbsim_mc", "telemetry", "memory"]]
+
+
+def test_rates_of_flights_that_did_not_end_ok_are_not_reported(monkeypatch, capsys, tmp_path):
+    """A user's aircraft whose benchmarked flights diverge stops early, so its loop ran "fast":
+    the bench reported loop_rate 4.6 and inside_rate 2.8e9 as met. The study now fails and its
+    target reads "not measured"."""
+    import dataclasses
+
+    import asv_jsbsim.bench.loop as bench_loop
+    from asv_jsbsim.sim.loop import RunStatus
+
+    real = bench_loop.simulate
+
+    def diverging(*args, **kwargs):
+        res = real(*args, **kwargs)
+        bad = RunStatus(t_s=0.01, reason="alpha = 31 deg outside (-30, 30)")
+        return dataclasses.replace(res, status=[bad] * len(res.status))
+
+    monkeypatch.setattr(bench_loop, "simulate", diverging)
+    out = tmp_path / "b.json"
+    main(["bench", "--quick", "--only", "loop", "--json", str(out)])
+    report = json.loads(out.read_text())
+    assert "did not end ok (diverged at t=0.010 s" in report["studies"]["loop"]["error"]
+    assert report["targets"]["loop_rate_over_bare_rate"]["met"] is None

@@ -11,7 +11,7 @@ from ..sim.inside import controller_properties, simulate_inside
 from ..sim.loop import simulate
 from .config import FULL, BenchConfig
 from .loop import jsbsim_plant, loop_controller, time_bare, time_reset
-from .timing import Progress, Timing, case1, cpu, now, quiet, say, wall
+from .timing import Progress, Timing, case1, cpu, now, quiet, require_ok, say, wall
 
 __all__ = ["bench_inside", "controller_only_plant", "time_controller_only"]
 
@@ -113,6 +113,7 @@ def bench_inside(cfg: BenchConfig = FULL, progress: Progress | None = None) -> d
         bare_paired, alone_t = time_controller_only(alone, plant, frames)
         t["bare_paired"].append(bare_paired)
         t["controller_only"].append(alone_t)
+    require_ok(status, "inside")
     per_rep = {k: [] for k in ("python", "inside", "controller_only")}
     per_rep_cpu = {k: [] for k in per_rep}
     for i in range(cfg.loop_repeats):

@@ -9,7 +9,7 @@ from ..scenario.build import PlantOptions, build_controller, build_plant
 from ..sim.commands import Step
 from ..sim.loop import simulate
 from .config import FULL, LOOP_CONTROLLERS, BenchConfig
-from .timing import Progress, Timing, best, case1, cpu, cpu_best, now, quiet, say, wall
+from .timing import Progress, Timing, best, case1, cpu, cpu_best, now, quiet, require_ok, say, wall
 
 __all__ = ["bench_loop", "jsbsim_plant", "loop_controller", "time_bare", "time_reset"]
 
@@ -125,6 +125,7 @@ def bench_loop(cfg: BenchConfig = FULL, progress: Progress | None = None) -> dic
             if val is not None:
                 parts.setdefault(key, []).append(val)
 
+    require_ok(status, "loop")
     bare, bare_cpu = wall(bare_s), cpu_best(bare_s)
     resets = {k: wall(v) for k, v in reset_s.items()}
     rows = []

@@ -6,11 +6,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 
+from ..errors import JSBSimError
 from ..scenario.load import find_scenario, load_scenario
 from .config import CASE1, CASE3
 
 __all__ = ["Progress", "Timing", "best", "case1", "case3", "cpu", "cpu_best", "now", "quiet",
-           "ratio", "say", "wall"]
+           "ratio", "require_ok", "say", "wall"]
 
 Progress = Callable[[str], None]
 
@@ -44,6 +45,16 @@ def ratio(a: float | None, b: float | None) -> float | None:
     if a is None or b is None or b == 0:
         return None
     return a / b
+
+
+def require_ok(status: set[str], study: str) -> None:
+    """Refuse rates measured on flights that did not end ok: a diverged flight stops early,
+    so its rate is not the loop's (a user's aircraft that diverges is reported as a failure)."""
+    bad = sorted(status - {"ok"})
+    if bad:
+        raise JSBSimError(f"{study}: the timed flights did not end ok ({'; '.join(bad)}), so "
+                          "their rates are not measured; bench the shipped aircraft or one "
+                          "that holds the step")
 
 
 def say(progress: Progress | None, msg: str) -> None:

@@ -197,3 +197,39 @@ def test_timings_per_plant_are_ignored_by_default(tmp_path, capsys):
     b = _write(tmp_path / "b.json", {"wall_s": {"jsbsim": 3.0}, "settings": {"cpu_s": {"r": 5.0}},
                                      "x": 1.0})
     assert main(["compare", a, b]) == 0
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--field", "a=1,nan"], "finite numbers ≥ 0"),
+    (["--field", "*=inf"], "finite numbers ≥ 0"),
+])
+def test_non_finite_field_rules_are_refused(tmp_path, capsys, args, says):
+    """--field a=1,nan flagged identical files as changed ("allowed nan"); *=inf passed any
+    difference, while --rel inf was refused."""
+    a = tmp_path / "a.json"
+    a.write_text('{"a": 1}')
+    assert main(["compare", str(a), str(a), *args]) == 2
+    assert says in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text", ["rel = 1" + "0" * 400, "rel = inf", "[fields]\n\"a\" = { abs = "
+                                  "1" + "0" * 400 + " }"])
+def test_huge_or_infinite_thresholds_are_refused(tmp_path, capsys, text):
+    """An integer too large for a float in a thresholds file was an internal error
+    (OverflowError), inf passed any difference."""
+    a, th = tmp_path / "a.json", tmp_path / "th.toml"
+    a.write_text('{"a": 1}')
+    th.write_text(text + "\n")
+    assert main(["compare", str(a), str(a), "--thresholds", str(th)]) == 2
+    assert "must be finite numbers ≥ 0" in capsys.readouterr().err
+
+
+def test_a_huge_tolerance_is_a_clear_error():
+    """max = 10**400 in a tolerances file: OverflowError, exit 3."""
+    from asv_jsbsim.errors import ToleranceError
+    from asv_jsbsim.studies.validation.tolerances import parse_tolerances
+
+    doc = {"tolerances": {"linearisation": {"full": {"zeta_jsbsim": {
+        "max": 10**400, "reason": "x"}}}}}
+    with pytest.raises(ToleranceError, match="max: expected a finite number"):
+        parse_tolerances(doc)

@@ -379,3 +379,20 @@ def test_the_drift_allowed_is_the_larger_of_the_absolute_and_relative_bounds():
     rule = DriftRule(rel=0.01, abs=1e-6)
     assert rule.allowed(0.0) == 1e-6 and rule.allowed(-1e-5) == 1e-6
     assert rule.allowed(2.0) == 0.02 and rule.allowed(-2.0) == 0.02
+
+
+def test_a_misspelt_scenario_section_and_a_reserved_name_are_refused(tmp_path, capsys):
+    """[tolerances.case1_nominl.full] was never checked and the gate passed (exit 0, a note);
+    a scenario named 'linearisation' overwrote the linearisation's quantities in the baseline
+    and lost its own checks. Both are refused before anything is flown."""
+    bad = tmp_path / "typo.toml"
+    bad.write_text("[tolerances.case1_nominl.full]\nmax_dtheta_deg = { max = 1.0, "
+                   'reason = "x" }\n')
+    t0 = time.perf_counter()
+    assert main(["validate", "--check", str(bad), "--quick"]) == 2
+    assert "tolerances.case1_nominl: no scenario of that name" in capsys.readouterr().err
+    sc = tmp_path / "lin.toml"
+    sc.write_text('name = "linearisation"\nduration_s = 0.2\n')
+    assert main(["validate", "--check", "--scenario", str(sc)]) == 2
+    assert "a scenario named 'linearisation'" in capsys.readouterr().err
+    assert time.perf_counter() - t0 < 60  # refused before flying (a loose bound, not timing)

@@ -55,3 +55,20 @@ def test_metrics_table_shows_a_first_entry_only_beside_its_settle_times():
     assert "may leave again" in lines[first]
     assert [lines[first + j].split()[1] for j in (1, 2, 3)] == ["1e-3", "1e-4", "1e-6"]
     assert "not settled" in lines[first + 1]
+
+
+def test_markdown_cells_and_junit_text_cannot_break_their_documents():
+    """A tolerance's reason with a line break, a bar or a control character (an ANSI colour
+    code) split its Markdown row and made the JUnit file invalid XML."""
+    import xml.etree.ElementTree as ET
+
+    from asv_jsbsim.output.junit import JUnitCase, junit_xml
+    from asv_jsbsim.output.tables import grid
+
+    md = grid(["quantity", "reason"], [["max |e1|/ρ", "two\nlines | and a bar"]], markdown=True)
+    lines = md.splitlines()
+    assert lines[2] == "| max \\|e1\\|/ρ | two lines \\| and a bar |" and len(lines) == 3
+    reason = "red \x1b[31m\x01 text"
+    doc = junit_xml({"gate": [JUnitCase("c", "q", failure=reason, details=reason)]}, name="g")
+    case = ET.fromstring(doc.split("\n", 1)[1]).find(".//failure")
+    assert case.get("message") == "red \ufffd[31m\ufffd text"

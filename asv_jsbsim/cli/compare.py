@@ -48,11 +48,12 @@ def _rule(text: str) -> tuple[str, Threshold]:
     pattern, sep, values = text.rpartition("=")
     try:
         nums = [float(v) for v in values.split(",")]
-        if not sep or not pattern or not 1 <= len(nums) <= 2 or min(nums) < 0:
+        if not sep or not pattern or not 1 <= len(nums) <= 2 or not all(
+                0 <= n < float("inf") for n in nums):
             raise ValueError
     except ValueError:
         raise UsageError(f"--field {text!r}: expected PATTERN=REL or PATTERN=REL,ABS with "
-                         "numbers ≥ 0") from None
+                         "finite numbers ≥ 0") from None
     return pattern, Threshold(nums[0], nums[1] if len(nums) == 2 else 0.0)
 
 

@@ -8,6 +8,7 @@ text is escaped.
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -25,6 +26,10 @@ class JUnitCase:
     details: str = ""
     skipped: str | None = None
     time_s: float = 0.0
+
+
+#: Characters no XML 1.0 document may contain (a tolerance's reason may hold them).
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
 
 def junit_xml(suites: Mapping[str, Sequence[JUnitCase]], *, name: str,
@@ -55,4 +60,5 @@ def junit_xml(suites: Mapping[str, Sequence[JUnitCase]], *, name: str,
     root.set("skipped", str(skipped))
     root.set("time", f"{time_s:.3f}")
     ET.indent(root)
-    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    text = ET.tostring(root, encoding="unicode")  # markup holds none of _NOT_XML
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + _NOT_XML.sub("\ufffd", text) + "\n"

@@ -60,9 +60,12 @@ def ratio(num_: float | None, den: float | None) -> str:
 def grid(header: Sequence[str], rows: Sequence[Sequence[str]], markdown: bool = False,
          indent: str = "") -> str:
     """A table: Markdown (``| a | b |``) or aligned plain text with a rule under the header."""
-    if markdown:
+    if markdown:  # a cell's line breaks and bars would break its row
+        def cell(c: object) -> str:
+            return " ".join(str(c).split("\n")).replace("|", "\\|")
+
         out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-        out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+        out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
         return "\n".join(out)
     widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
 

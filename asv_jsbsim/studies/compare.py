@@ -245,8 +245,8 @@ def load_thresholds(path: str | Path) -> tuple[Threshold | None, list[tuple[str,
             problems.append(f"{where}: expected {{ rel = .., abs = .. }}")
             return base
         vals = {k: d[k] for k in ("rel", "abs") if k in d}
-        if not all(_is_num(v) and v >= 0 for v in vals.values()):
-            problems.append(f"{where}: rel and abs must be numbers ≥ 0")
+        if not all(_is_num(v) and 0 <= v < 1e300 for v in vals.values()):  # inf, 10**400
+            problems.append(f"{where}: rel and abs must be finite numbers ≥ 0")
             return base
         return replace(base, **{k: float(v) for k, v in vals.items()})
 

@@ -9,6 +9,7 @@ every quantity that moved by more than the drift rule, inside its tolerance or n
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -16,12 +17,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ...errors import ToleranceError, UsageError
+from ...errors import AsvError, ToleranceError, UsageError
 from ...output.junit import JUnitCase, junit_xml
 from ...output.tables import grid, num
 from ...provenance import provenance
 from ...scenario.build import controller_names, flight_condition
-from ...scenario.load import find_scenario, load_scenario
+from ...scenario.load import find_scenario, load_scenario, shipped_scenarios
 from ...scenario.schema import Scenario
 from .configurations import configuration
 from .linearisation import linearisation_point
@@ -301,6 +302,20 @@ def _scenario(s: str | Scenario) -> Scenario:
     return s if isinstance(s, Scenario) else load_scenario(find_scenario(s))
 
 
+def _check_scopes(tol: Tolerances, names: Sequence[str]) -> None:
+    """Refuse a tolerance for a scenario no gate profile, run or shipped scenario is named:
+    a misspelt section (``[tolerances.case1_nominl.full]``) would never be checked."""
+    known = {LINEARISATION, *names, *(p.stem for p in shipped_scenarios())}
+    for s in (*tol.settings.scenarios, *(tol.quick.scenarios if tol.quick else ())):
+        with contextlib.suppress(AsvError):  # (its own problem is reported when it is run)
+            known.add(_scenario(s).name)
+    stray = sorted({scope for scope, _, _ in tol.limits} - known)
+    if stray:
+        raise ToleranceError(tol.source, [
+            f"tolerances.{s}: no scenario of that name in the gate's profiles or the shipped "
+            "ones (a misspelt name?)" for s in stray])
+
+
 def run_gate(tolerances: Tolerances | str | Path | None = None, *, quick: bool = False,
              scenarios: Sequence[str | Scenario] | None = None, controller: str | None = None,
              configurations: Sequence[str] | None = None, jsbsim_dt: float | None = None,
@@ -321,6 +336,10 @@ def run_gate(tolerances: Tolerances | str | Path | None = None, *, quick: bool =
     names = [sc.name for sc in scs]
     if len(set(names)) != len(names):
         raise UsageError(f"scenarios named twice: {', '.join(names)}")
+    if LINEARISATION in names:
+        raise UsageError(f"a scenario named {LINEARISATION!r}: the gate keeps that name for the "
+                         "linearisation's quantities; rename the scenario")
+    _check_scopes(tol, names)
     ctrl = controller_names(scs[0], controller or prof.controller)[0]
     for sc in scs[1:]:
         controller_names(sc, ctrl)

@@ -25,7 +25,6 @@ states its ``reason``. Every problem of a file is reported at once (:class:`Tole
 
 from __future__ import annotations
 
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -126,8 +125,8 @@ class Tolerances:
 
 class _Problems(list):
     def number(self, where: str, v: Any, *, positive: bool = False) -> float | None:
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            self.append(f"{where}: expected a finite number, got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, int | float) or not abs(v) < 1e300:
+            self.append(f"{where}: expected a finite number, got {v!r:.40}")  # nan, 10**400
             return None
         if positive and v < 0:
             self.append(f"{where}: must not be negative, got {v!r}")

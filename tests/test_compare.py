@@ -233,3 +233,13 @@ def test_a_huge_tolerance_is_a_clear_error():
         "max": 10**400, "reason": "x"}}}}}
     with pytest.raises(ToleranceError, match="max: expected a finite number"):
         parse_tolerances(doc)
+
+
+def test_baselines_from_two_installs_compare_equal(tmp_path, capsys):
+    """Two identical gates whose tolerances file sits at different paths (CI and a laptop)
+    differed by 'tolerances_file', exit 1."""
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps({"tolerances_file": "/ci/validation/tolerances.toml", "q": 1.0}))
+    b.write_text(json.dumps({"tolerances_file": "/home/me/tolerances.toml", "q": 1.0}))
+    assert main(["compare", str(a), str(b)]) == 0
+    assert main(["compare", str(a), str(b), "--no-default-ignore"]) == 1

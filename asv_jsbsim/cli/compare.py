@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ignore", action="append", default=[], metavar="PATTERN",
                    help="also ignore the fields matching PATTERN; repeat")
     p.add_argument("--no-default-ignore", action="store_true",
-                   help="compare provenance and wall-clock fields too")
+                   help="compare provenance, wall-clock and tolerances-path fields too")
     p.add_argument("--allow-added", action="store_true",
                    help="fields only in B (new outputs) are not a change")
     p.add_argument("--max-rows", type=int, default=50, metavar="N",

@@ -30,7 +30,7 @@ __all__ = ["DEFAULT_IGNORE", "Change", "Comparison", "Threshold", "compare", "co
 #: Fields that differ between any two runs: where and when a result was made, how long it took.
 DEFAULT_IGNORE = ("provenance", "provenance.*", "*.provenance", "*.provenance.*",
                   "*created_utc", "*created", "*wall_s", "*wall_s.*", "*elapsed_s", "*cpu_load*",
-                  "*cpu_s", "*cpu_s.*")
+                  "*cpu_s", "*cpu_s.*", "tolerances_file")  # (where it was installed)
 
 
 @dataclass(frozen=True)

@@ -84,3 +84,31 @@ def test_the_loop_inside_jsbsim_reports_the_settling_it_follows():
     for key in ("settle_1e-3_s", "last_out_1e-3_s", "settle_1e-6_s", "last_out_1e-6_s"):
         assert inside[key] == trace[key], key
     assert inside["settle_1e-4_s"] is None and inside["last_out_1e-4_s"] is None
+
+
+@pytest.mark.parametrize("plant", ["jsbsim", "both"])
+def test_reproduce_and_validate_accept_the_loop_inside_jsbsim(tmp_path, monkeypatch, capsys,
+                                                             plant):
+    """`reproduce --loop jsbsim` and `validate --loop jsbsim` (documented) were refused: the
+    loop was checked against the shipped scenarios' reduced plant, not the plant flown."""
+    import asv_jsbsim.cli.reproduce as cli_reproduce
+    from asv_jsbsim.cli import main
+
+    seen = {}
+
+    def stop(plants, out, *, cases, **kwargs):
+        seen.update(plants=plants, loops={c: sc.plant.loop for c, sc in cases.items()})
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_reproduce, "reproduce", stop)
+    assert main(["reproduce", "--plant", plant, "--loop", "jsbsim", "--out",
+                 str(tmp_path / "r"), "--rerun", "off"]) == 130  # stopped once the cases were made
+    assert set(seen["loops"].values()) == {"jsbsim"}
+    assert main(["reproduce", "--plant", "reduced", "--loop", "jsbsim", "--out",
+                 str(tmp_path / "r2")]) == 2  # means nothing for the reduced model
+    short = tmp_path / "short.toml"
+    short.write_text('name = "short"\nduration_s = 0.2\n')
+    out = tmp_path / "v"
+    assert main(["validate", "--scenario", str(short), "--loop", "jsbsim", "--no-sweep",
+                 "--no-numerics", "--out", str(out), "--rerun", "off"]) == 0
+    assert '"loop": "jsbsim"' in (out / "validation.json").read_text()

@@ -54,7 +54,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         tel = make_telemetry(args, out, "reproduction", layout="comparison")
         try:
             cases = None if args.loop is None else {
-                case: with_loop(load_scenario(scenario_dir() / f"{name}.toml"), args.loop)
+                case: with_loop(load_scenario(scenario_dir() / f"{name}.toml"), args.loop,
+                                "reduced" if args.plant == "reduced" else "jsbsim")
                 for case, name in CASES.items()}
             report = reproduce(plants, out, telemetry=tel, progress=log.info,
                                timeseries=timeseries_format(args), cases=cases,

@@ -82,7 +82,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if gate.requested(args):
         return gate.cmd_check(args)
     integrators = _integrators(args.integrators)
-    scenarios = [with_loop(load_scenario(find_scenario(s)), args.loop)
+    scenarios = [with_loop(load_scenario(find_scenario(s)), args.loop, "jsbsim")
                  for s in (args.scenario or DEFAULT_SCENARIOS)]
     if integrators is not None:
         scenarios = [sc.model_copy(update={"plant": sc.plant.model_copy(

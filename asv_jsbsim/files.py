@@ -18,7 +18,6 @@ command writes them and never silently overwritten.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
@@ -321,39 +320,28 @@ def _journaled(folder: Path) -> list[Path]:
 
 def replace_folder(src: Path, dest: Path, edit: Callable[[Path], None]) -> None:
     """Copy the folder ``src`` beside ``dest``, ``edit(copy)``, then put the copy in place of
-    ``dest``: ``dest`` appears only complete, a killed command leaves a journaled ``.partial``
-    folder, never through a link. The copy's files are listed as written; a file of an
-    earlier ``dest`` the copy does not have (one a user added: ``--overwrite`` has already
-    removed the earlier command's) is kept in it."""
+    ``dest`` (an earlier folder or file there is replaced only now, whole: the command that
+    makes a copy owns it): ``dest`` appears only complete, a killed command leaves a journaled
+    ``.partial`` folder, never through a link. The copy's files are listed as written, so
+    another command's ``--overwrite`` removes them and keeps a file a user added there."""
     check_no_link(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=PARTIAL_SUFFIX, dir=dest.parent))
-    moved: list[Path] = []
     try:
         note_partial(tmp)
         shutil.copytree(src, tmp, dirs_exist_ok=True)
         edit(tmp)
-        ours = [f.relative_to(tmp) for f in tmp.rglob("*") if f.is_file() and not f.is_symlink()]
         if dest.is_dir() and not dest.is_symlink():
-            for f in [p for p in dest.rglob("*") if p.is_file() or p.is_symlink()]:
-                rel = f.relative_to(dest)
-                if not ((tmp / rel).exists() or (tmp / rel).is_symlink()):
-                    (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-                    os.replace(f, tmp / rel)
-                    moved.append(rel)
             shutil.rmtree(dest)
         elif dest.exists() or dest.is_symlink():
             dest.unlink()
         os.replace(tmp, dest)
     except BaseException:
-        for rel in moved:  # the user's files go back before the copy is removed
-            with contextlib.suppress(OSError):
-                (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-                os.replace(tmp / rel, dest / rel)
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    for rel in ours:  # --overwrite removes them, not a file a user added
-        note_written(dest / rel)
+    for f in dest.rglob("*"):
+        if f.is_file() and not f.is_symlink():
+            note_written(f)
 
 
 def remove_partials(folder: Path) -> list[Path]:

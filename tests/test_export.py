@@ -116,8 +116,9 @@ def test_export_escapes_names_and_descriptions(tmp_path, monkeypatch, capsys):
 
 
 def test_export_into_an_earlier_export(tmp_path, capsys):
-    """Without --overwrite: refused (exit 2, naming --overwrite); with it: the aircraft copy
-    and scripts replaced, no stale CSV or score, a file the user added to the copy kept."""
+    """Without --overwrite: refused (exit 2, naming --overwrite); with it: a clean replacement
+    of the aircraft copy and scripts, no stale CSV or score. Another command's --overwrite
+    removes the export's files, and keeps a file the user added to its copy."""
     f, out = _awkward_toml(tmp_path, name='"again"', description='"plain"'), tmp_path / "ex"
     assert main(["export", str(f), "--out", str(out), "--run"]) == 0
     capsys.readouterr()
@@ -125,7 +126,7 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err
     (out / "aircraft" / "asv" / "stale.xml").write_text("<x/>")
     assert main(["export", str(f), "--out", str(out), "--overwrite"]) == 0
-    assert (out / "aircraft" / "asv" / "stale.xml").read_text() == "<x/>"
+    assert not (out / "aircraft" / "asv" / "stale.xml").exists()
     assert not (out / "score.json").exists() and not (out / "again.csv").exists()
     assert (out / "aircraft" / "asv" / "ic_again.xml").is_file()
     assert (out / "scripts" / "again.xml").is_file()
@@ -142,8 +143,7 @@ def test_export_into_an_earlier_export(tmp_path, capsys):
     assert main([*run, "--overwrite"]) == 0  # replaces the export's files, its copy's too
     assert not (out / "export.json").exists() and not (out / "scripts").exists()
     assert sorted(p.relative_to(out).as_posix() for p in (out / "aircraft").rglob("*")) == [
-        "aircraft/asv", "aircraft/asv/Systems", "aircraft/asv/Systems/mine.xml",
-        "aircraft/asv/stale.xml"]
+        "aircraft/asv", "aircraft/asv/Systems", "aircraft/asv/Systems/mine.xml"]
 
 
 def test_run_stock_cli_flags(tmp_path, monkeypatch):

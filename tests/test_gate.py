@@ -138,6 +138,8 @@ def test_the_shipped_aircraft_passes_its_tolerances(shipped):
                                                    "validate.linearisation.paper_assumptions"}
     md = (d / "gate.md").read_text()
     assert "gate passed" in md and "| scenario | configuration | quantity |" in md
+    every = md.split("## Every check", 1)[1].strip().splitlines()  # reasons hold |Δϑ| (escaped)
+    assert "\\\\|" not in md and {ln.replace("\\|", "").count("|") for ln in every} == {8}
     base = json.loads((d / "baseline.json").read_text())
     assert base["format"] == "asv-jsbsim gate baseline" and base["ok"]
     assert base["settings"]["scenarios"] == ["case1_nominal", "doublet"]

@@ -52,9 +52,9 @@ def require_ok(status: set[str], study: str) -> None:
     so its rate is not the loop's (a user's aircraft that diverges is reported as a failure)."""
     bad = sorted(status - {"ok"})
     if bad:
-        raise JSBSimError(f"{study}: the timed flights did not end ok ({'; '.join(bad)}), so "
-                          "their rates are not measured; bench the shipped aircraft or one "
-                          "that holds the step")
+        raise JSBSimError(f"{study}: {len(bad)} kind(s) of timed flight did not end ok ({bad[0]}"
+                          f"{', ...' if len(bad) > 1 else ''}), so their rates are not measured; "
+                          "bench the shipped aircraft or one that holds the step")
 
 
 def say(progress: Progress | None, msg: str) -> None:

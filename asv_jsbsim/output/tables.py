@@ -59,10 +59,11 @@ def ratio(num_: float | None, den: float | None) -> str:
 
 def grid(header: Sequence[str], rows: Sequence[Sequence[str]], markdown: bool = False,
          indent: str = "") -> str:
-    """A table: Markdown (``| a | b |``) or aligned plain text with a rule under the header."""
+    """A table: Markdown (``| a | b |``; the body's cells escaped, the header as given) or
+    aligned plain text with a rule under the header."""
     if markdown:  # a cell's line breaks and bars would break its row
         def cell(c: object) -> str:
-            return " ".join(str(c).split("\n")).replace("|", "\\|")
+            return " ".join(str(c).splitlines()).replace("|", "\\|")
 
         out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]

@@ -122,8 +122,11 @@ def _outputs(sc: Scenario) -> dict[str, bool]:
 
 
 def _earlier_export(sc: Scenario, out: Path) -> list[str]:
-    """The files of an earlier export of ``sc`` (or its stock-CLI run) this one would replace."""
-    return [n for n, d in _outputs(sc).items() if (not d or "/" in n) and (out / n).exists()]
+    """What in ``out`` an export of ``sc`` (or its stock-CLI run) would replace: an earlier
+    one's files, and engine/ or systems/ if the source root has them (copied whole)."""
+    shared = [n for n in SHARED_FOLDERS if (jsbsim_root() / n).is_dir()]
+    return [n for n, d in _outputs(sc).items()
+            if (not d or "/" in n or n in shared) and (out / n).exists()]
 
 
 def _copy_aircraft(src: Path, dest: Path, edit) -> None:

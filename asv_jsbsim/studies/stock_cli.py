@@ -128,10 +128,12 @@ def _failure(stderr: str, stdout: str = "") -> str:
     it said), then the last meaningful lines of its errors (of a traceback, the message)."""
     message = _last_error(stderr)
     log = [ln.strip() for ln in stdout.splitlines()]
-    cause = next((ln for ln in log if _CAUSE.search(ln)), None)
-    if cause is None or cause in message:
+    at = next((i for i, ln in enumerate(log) if _CAUSE.search(ln)), None)
+    if at is None or log[at] in message:
         return message
-    where = next((ln for ln in log if re.match(r"In file .*: line \d+$", ln)), None)
+    cause = log[at]  # where: the nearest "In file ...: line N" before it
+    where = next((ln for ln in reversed(log[:at + 1]) if re.match(r"In file .*: line \d+$", ln)),
+                 None)
     return f"{cause}{f' ({where})' if where else ''}; then: {message}"
 
 

@@ -180,8 +180,7 @@ class GateResult:
         if self.drifted:
             md += ["## Moved from the baseline", "", self.drift_table(True), ""]
         rows = [[c.scenario, f"`{c.configuration}`", f"`{c.quantity}`", num(c.measured),
-                 c.tolerance.text(), "ok" if c.ok else "**FAIL**",
-                 c.tolerance.reason.replace("|", "\\|")]
+                 c.tolerance.text(), "ok" if c.ok else "**FAIL**", c.tolerance.reason]
                 for c in self.checks]
         md += ["## Every check", "", grid(["scenario", "configuration", "quantity", "measured",
                                            "allowed", "", "reason"], rows, True), ""]

@@ -398,3 +398,16 @@ def test_a_misspelt_scenario_section_and_a_reserved_name_are_refused(tmp_path, c
     assert main(["validate", "--check", "--scenario", str(sc)]) == 2
     assert "a scenario named 'linearisation'" in capsys.readouterr().err
     assert time.perf_counter() - t0 < 60  # refused before flying (a loose bound, not timing)
+
+
+def test_a_misspelt_drift_quantity_and_an_unflyable_dt_are_refused_up_front():
+    """[drift.quantities.<typo>] was ignored silently; a jsbsim_dt_s the JSBSim plant refuses
+    (2e-6 s) passed the checks and failed only once flying had started, without the key."""
+    from asv_jsbsim.studies.validation.tolerances import parse_tolerances
+
+    tol = {"tolerances": {"linearisation": {"full": {"zeta_jsbsim": {"max": 1, "reason": "x"}}}}}
+    with pytest.raises(ToleranceError, match=r"drift\.quantities\.max_dteta_deg: unknown"):
+        parse_tolerances({**tol, "drift": {"quantities": {"max_dteta_deg": {"rel": 0.1}}}})
+    with pytest.raises(ToleranceError, match=r"gate\.jsbsim_dt_s: expected 1e-5 to 0\.1 s"):
+        parse_tolerances({**tol, "gate": {"jsbsim_dt_s": 2e-6}})
+    parse_tolerances({**tol, "drift": {"quantities": {"max_dtheta_deg": {"rel": 0.1}}}})

@@ -47,12 +47,13 @@ def requested(args: argparse.Namespace) -> bool:
 
 
 def check_jsbsim_dt(dt: float | None, h: float) -> None:
-    """``--jsbsim-dt`` must be at least 1e-6 s and divide the sample period ``h``."""
+    """``--jsbsim-dt`` must be at least 1e-5 s (the JSBSim plant's bound) and divide the
+    sample period ``h``."""
     if dt is None:
         return
     ratio = h / dt if dt > 0 else 0.0
-    if not (1e-6 <= dt <= h) or abs(ratio - round(ratio)) > 1e-6:
-        raise UsageError(f"--jsbsim-dt {dt}: must be at least 1e-6 s and divide the sample "
+    if not (1e-5 <= dt <= h) or abs(ratio - round(ratio)) > 1e-6:
+        raise UsageError(f"--jsbsim-dt {dt}: must be at least 1e-5 s and divide the sample "
                          f"period {h} s a whole number of times")
 
 

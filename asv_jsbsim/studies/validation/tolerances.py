@@ -176,7 +176,9 @@ def _settings(p: _Problems, where: str, d: dict, base: GateSettings,
             p.append(f"{where}.linearisation: expected true or false")
     if "jsbsim_dt_s" in d:
         dt = p.number(f"{where}.jsbsim_dt_s", d["jsbsim_dt_s"], positive=True)
-        if dt is not None:
+        if dt is not None and not 1e-5 <= dt <= 0.1:  # the JSBSim plant's bounds
+            p.append(f"{where}.jsbsim_dt_s: expected 1e-5 to 0.1 s, got {dt:g}")
+        elif dt is not None:
             out["jsbsim_dt_s"] = dt
     return replace(base, **out)
 
@@ -233,6 +235,8 @@ def parse_tolerances(doc: dict, source: str = "<tolerances>",
     drift = _drift(p, drift_doc, "drift", DriftRule())
     per_q = {q: _drift(p, p.table(f"drift.quantities.{q}", v), f"drift.quantities.{q}", drift)
              for q, v in p.table("drift.quantities", drift_doc.get("quantities", {})).items()}
+    p += [f"drift.quantities.{q}: unknown quantity (see docs/validation.md, 'Regression gate')"
+          for q in per_q if not any(is_known(s, q) for s in ("any scenario", LINEARISATION))]
     limits: dict[tuple[str, str, str], Tolerance] = {}
     for scope, confs in p.table("tolerances", doc.get("tolerances", {})).items():
         for conf, quantities in p.table(f"tolerances.{scope}", confs).items():

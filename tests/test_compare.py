@@ -243,3 +243,20 @@ def test_baselines_from_two_installs_compare_equal(tmp_path, capsys):
     b.write_text(json.dumps({"tolerances_file": "/home/me/tolerances.toml", "q": 1.0}))
     assert main(["compare", str(a), str(b)]) == 0
     assert main(["compare", str(a), str(b), "--no-default-ignore"]) == 1
+
+
+def test_files_of_different_kinds_are_not_compared(tmp_path, capsys):
+    """A results.jsonl against a summary.json, or two JSON results of different formats, gave
+    exit 1 with every field 'changed'; they are not comparable: exit 2."""
+    rows, summ = tmp_path / "results.jsonl", tmp_path / "summary.json"
+    rows.write_text('{"header": {"format": "asv-jsbsim-montecarlo/1"}}\n'
+                    '{"run": 0, "controller": "c", "status": "ok", "metrics": {"a": 1}}\n')
+    summ.write_text('{"runs": 1, "c": {"a": {"mean": 1}}}')
+    assert main(["compare", str(rows), str(summ)]) == 2
+    assert "different kinds of result" in capsys.readouterr().err
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text('{"format": "asv-jsbsim gate baseline", "x": 1}')
+    b.write_text('{"format": "asv-jsbsim-bench/1", "x": 1}')
+    assert main(["compare", str(a), str(b)]) == 2
+    b.write_text('{"format": "asv-jsbsim gate baseline", "x": 1}')
+    assert main(["compare", str(a), str(b)]) == 0

@@ -272,6 +272,13 @@ def compare_files(a: str | Path, b: str | Path, **kwargs: Any) -> Comparison:
     """:func:`compare` of two result files; ``.jsonl`` lines are matched by their (run,
     controller) where they have one (the order of a parallel study's lines varies)."""
     docs = [load_result(p) for p in (a, b)]
-    if all(Path(p).suffix == ".jsonl" for p in (a, b)):
+    lines = [Path(p).suffix == ".jsonl" for p in (a, b)]
+    kinds = [d.get("format") if isinstance(d, dict) else None for d in docs]
+    if lines[0] != lines[1] or (None not in kinds and kinds[0] != kinds[1]):
+        what = [".jsonl rows" if j else (k or "a JSON result") for j, k in zip(lines, kinds,
+                                                                               strict=True)]
+        raise UsageError(f"{a} ({what[0]}) and {b} ({what[1]}) are different kinds of result; "
+                         "compare a file with one of its own kind")
+    if all(lines):
         docs = [_keyed_rows(d) for d in docs]
     return compare(*docs, names=(str(a), str(b)), **kwargs)

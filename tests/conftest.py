@@ -7,7 +7,10 @@ aerodynamic coefficients are the paper's (§4.2), per degree.
 
 from __future__ import annotations
 
+import re
+import shutil
 import types
+from pathlib import Path
 
 import pytest
 
@@ -59,3 +62,25 @@ def case1_condition():
     from asv_jsbsim.plants.reduced import FlightCondition
 
     return FlightCondition(12000.0, 1000.0)
+
+
+@pytest.fixture
+def engine_root(tmp_path) -> Path:
+    """A JSBSim root whose ASV takes its (0 W) engine and thruster from the root's engine/
+    folder, the usual JSBSim layout, instead of declaring them inline as the shipped one."""
+    from asv_jsbsim.resources import default_jsbsim_root
+
+    root = tmp_path / "engine-root"
+    xml = root / "aircraft" / "asv" / "asv.xml"
+    shutil.copytree(default_jsbsim_root() / "aircraft" / "asv", xml.parent)
+    text, k = re.subn(r'<engine name="throttle-holder">\s*(<electric_engine.*?</electric_engine>)'
+                      r'\s*<thruster name="direct">\s*<direct name="direct"/>',
+                      '<engine file="holder">\n<thruster file="direct">', xml.read_text(),
+                      flags=re.S)
+    assert k == 1
+    xml.write_text(text)
+    (root / "engine").mkdir()
+    (root / "engine" / "holder.xml").write_text(
+        '<electric_engine name="holder"> <power unit="WATTS"> 0 </power> </electric_engine>')
+    (root / "engine" / "direct.xml").write_text('<direct name="direct"/>')
+    return root

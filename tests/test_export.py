@@ -173,7 +173,6 @@ def test_run_stock_cli_flags(tmp_path, monkeypatch):
 
 def test_an_export_onto_its_own_aircraft_root_is_refused(tmp_path, capsys, monkeypatch):
     """--out at the JSBSim root that holds the source aircraft: the copy would replace it."""
-    import shutil
 
     from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
 
@@ -304,27 +303,13 @@ exit 1
 
 
 def test_an_aircraft_taking_its_engine_from_the_roots_engine_folder_exports(tmp_path,
-                                                                             monkeypatch):
+                                                                             monkeypatch,
+                                                                             engine_root):
     """The export copied the aircraft but not its root's engine/: --run failed ("no error
     message"). The export root holds the engines; the stock CLI's flight equals the tool's."""
+    from asv_jsbsim.resources import ROOT_ENV
 
-
-    from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
-
-    root = tmp_path / "root"
-    shutil.copytree(jsbsim_root() / "aircraft" / "asv", root / "aircraft" / "asv")
-    xml = root / "aircraft" / "asv" / "asv.xml"
-    text, k = re.subn(r'<engine name="throttle-holder">\s*(<electric_engine.*?</electric_engine>)'
-                       r'\s*<thruster name="direct">\s*<direct name="direct"/>',
-                       '<engine file="holder">\n<thruster file="direct">', xml.read_text(),
-                       flags=re.S)
-    assert k == 1
-    xml.write_text(text)
-    (root / "engine").mkdir()
-    (root / "engine" / "holder.xml").write_text(
-        '<electric_engine name="holder"> <power unit="WATTS"> 0 </power> </electric_engine>')
-    (root / "engine" / "direct.xml").write_text('<direct name="direct"/>')
-    monkeypatch.setenv(ROOT_ENV, str(root))
+    monkeypatch.setenv(ROOT_ENV, str(engine_root))
     sc = load_scenario("case1_nominal").model_copy(update={"duration_s": 0.5})
     exp = export_scenario(sc, "ladrc_ppc", tmp_path / "ex")
     assert (tmp_path / "ex" / "engine" / "holder.xml").is_file()

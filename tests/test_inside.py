@@ -271,31 +271,18 @@ def test_validation_paper_assumptions_within_1e3_deg_with_the_loop_inside():
 
 
 def test_an_aircraft_taking_its_engine_from_the_roots_engine_folder_flies_from_copies(
-        tmp_path, monkeypatch):
+        monkeypatch, engine_root):
     """A user's root whose ASV takes its engine and thruster from the root's engine/ folder
     (the usual JSBSim layout): the copies the tool flies (the loop inside JSBSim, the flat
     Earth) lost that folder and failed to load, naming a temporary folder. They fly as the
     aircraft itself, to the bit, with the same engine inline in the shipped one."""
-    from asv_jsbsim.resources import ROOT_ENV, jsbsim_root
+    from asv_jsbsim.resources import ROOT_ENV
 
-    dest = tmp_path / "aircraft" / "asv"
-    shutil.copytree(jsbsim_root() / "aircraft" / "asv", dest)
-    xml = dest / "asv.xml"
-    text, k = re.subn(r'<engine name="throttle-holder">\s*(<electric_engine.*?</electric_engine>)'
-                      r'\s*<thruster name="direct">\s*<direct name="direct"/>',
-                      '<engine file="holder">\n<thruster file="direct">', xml.read_text(),
-                      flags=re.S)
-    assert k == 1
-    xml.write_text(text)
-    (tmp_path / "engine").mkdir()
-    (tmp_path / "engine" / "holder.xml").write_text(
-        '<electric_engine name="holder"> <power unit="WATTS"> 0 </power> </electric_engine>')
-    (tmp_path / "engine" / "direct.xml").write_text('<direct name="direct"/>')
     sc = load_scenario("case2_perturbed").model_copy(update={"duration_s": 0.2})
     cases = [PlantOptions(kind="jsbsim", loop="jsbsim"),
              PlantOptions(kind="jsbsim", flat_earth=True)]
     shipped = [fly(sc, "ladrc_ppc", o) for o in cases]
-    monkeypatch.setenv(ROOT_ENV, str(tmp_path))
+    monkeypatch.setenv(ROOT_ENV, str(engine_root))
     for ref, opts in zip(shipped, cases, strict=True):
         got = fly(sc, "ladrc_ppc", opts)
         assert np.array_equal(got.channel("theta"), ref.channel("theta"))

@@ -306,6 +306,8 @@ def _check_scopes(tol: Tolerances, names: Sequence[str]) -> None:
     a misspelt section (``[tolerances.case1_nominl.full]``) would never be checked."""
     known = {LINEARISATION, *names, *(p.stem for p in shipped_scenarios())}
     for s in (*tol.settings.scenarios, *(tol.quick.scenarios if tol.quick else ())):
+        if s in known:  # a shipped or run name: nothing to read
+            continue
         with contextlib.suppress(AsvError):  # (its own problem is reported when it is run)
             known.add(_scenario(s).name)
     stray = sorted({scope for scope, _, _ in tol.limits} - known)

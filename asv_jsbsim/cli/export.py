@@ -47,9 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    sc, names = scenario_and_controllers(args.scenario, args.controller)
-    if args.controller == "all":
-        raise UsageError(f"export flies one controller, not all: give one of {', '.join(names)}")
+    sc, _ = scenario_and_controllers(args.scenario, args.controller)  # (names checked)
     out_dir = args.out if args.out is not None else Path("out") / "export" / sc.name
     exe, note = "jsbsim", "  (no jsbsim beside this Python or on PATH: use its path)"
     try:
@@ -58,7 +56,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         if args.run or args.jsbsim is not None:  # a bad --jsbsim before anything is written
             raise
     with output_folder(out_dir, overwrite=args.overwrite, command="asv-jsbsim export") as out:
-        exp = export_scenario(sc, args.controller and names[0], out, overwrite=args.overwrite)
+        exp = export_scenario(sc, args.controller, out, overwrite=args.overwrite)
         print(f"wrote {exp.folder}: {exp.script.relative_to(exp.folder)} (controller "
               f"{exp.controller}, {exp.samples} samples at h = {exp.h:g} s)\n"
               f"fly it:  cd {shlex.quote(str(exp.folder))} && {shlex.join(exp.command(exe))}"
